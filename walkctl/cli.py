@@ -1,0 +1,183 @@
+"""The walkctl command line: run, sweep, validate.
+
+This is the one place that builds and wires config -> world -> controller -> recorder.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from walkctl import WalkctlError
+from walkctl.config import ConfigError, Experiment, experiment_to_yaml, load_experiment
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Run humanoid walking experiments (Faraji et al. 2014, Atlas v3) and record them.")
+
+EXIT_OK, EXIT_FELL, EXIT_INVALID = 0, 1, 2
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(EXIT_INVALID)
+
+
+def _load(path: Path, overrides: list[str] | None, duration: float | None = None) -> Experiment:
+    try:
+        exp = load_experiment(path, overrides or [])
+        if duration is not None:
+            exp = load_experiment(path, [*(overrides or []), f"duration={duration}"])
+        return exp
+    except ConfigError as err:
+        _fail(str(err))
+        raise  # unreachable
+
+
+@app.command()
+def validate(experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+             set_: Annotated[list[str] | None, typer.Option("--set", help="override PATH=VALUE")] = None) -> None:
+    """Parse and check an experiment file; print the resolved experiment."""
+    exp = _load(experiment, set_)
+    typer.echo(experiment_to_yaml(exp), nl=False)
+
+
+@app.command()
+def run(
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override one field: PATH=VALUE (YAML value)")] = None,
+    duration: Annotated[float | None, typer.Option(help="simulated seconds (overrides the file)")] = None,
+    output: Annotated[Path | None, typer.Option(help="recording file (.rrd)")] = None,
+    summary: Annotated[Path | None, typer.Option(help="write the summary JSON here")] = None,
+    no_recording: Annotated[bool, typer.Option("--no-recording", help="do not write a recording")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar, no summary print")] = False,
+    gui: Annotated[bool, typer.Option("--gui", help="show the PyBullet GUI")] = False,
+) -> None:
+    """Run one experiment closed-loop at 1 kHz; exit 0 if the robot did not fall, 1 if it fell."""
+    exp = _load(experiment, set_, duration)
+    recording = None if no_recording else (output or exp.recording_path)
+    if recording is not None and recording.suffix != ".rrd":
+        _fail(f"--output: expected a .rrd file, got {recording}")
+    try:
+        result = run_experiment(exp, recording=recording, quiet=quiet, gui=gui)
+    except WalkctlError as err:
+        _fail(str(err))
+        raise
+    text = json.dumps(result, indent=None)
+    if summary is not None:
+        summary.parent.mkdir(parents=True, exist_ok=True)
+        summary.write_text(json.dumps(result, indent=2) + "\n")
+    if not quiet:
+        typer.echo(text)
+    raise typer.Exit(EXIT_FELL if result["fell"] else EXIT_OK)
+
+
+def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = True, gui: bool = False) -> dict:
+    """Build world, controller and recorder for ``exp``, run it, return the summary dict."""
+    from walkctl.control.controller import build_controller
+    from walkctl.experiment import ClosedLoop, world_spec
+    from walkctl.record.sample import TickSample
+    from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
+    from walkctl.sim.world import World
+
+    if exp.controller.mode == "walk":
+        raise WalkctlError("controller.mode: walk is not implemented yet (the walking controller is issue 4); "
+                           "use mode: stand")
+    model = RobotModel()
+    nominal_q = model.standing_configuration()
+    world = World(world_spec(exp, model, gui=gui), model.joint_names)
+    recorder = None
+    try:
+        world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
+        controller = build_controller(model, exp.controller, nominal_q)
+        sampler = None
+        if recording is not None:
+            from walkctl.record.rerun import RerunRecorder
+            from walkctl.record.urdf_shapes import load_link_shapes
+
+            recording.parent.mkdir(parents=True, exist_ok=True)
+            recorder = RerunRecorder(recording, link_names=world.link_names,
+                                     link_shapes=load_link_shapes(model.urdf_path),
+                                     leg_joint_names=list(LEG_JOINT_NAMES), experiment_name=exp.name)
+            if world.height_grid is not None:
+                recorder.log_terrain(*world.height_grid.mesh())
+            else:
+                s = 50.0
+                recorder.log_terrain(np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float),
+                                     np.array([[0, 1, 2], [0, 2, 3]]))
+            sampler = _Sampler(model)
+
+        loop = ClosedLoop(exp, model, world, controller, recorder, sampler)
+        progress = None if quiet else _progress_bar(exp.duration)
+        try:
+            result = loop.run(exp.duration, progress.update if progress else None)
+        finally:
+            if progress is not None:
+                progress.close()
+    finally:
+        if recorder is not None:
+            recorder.close()
+        world.close()
+    out = result.as_dict()
+    out["recording"] = str(recording) if recording is not None else None
+    del TickSample
+    return out
+
+
+class _Sampler:
+    """Turns the loop's state into the recorder's TickSample (link poses every 10th tick)."""
+
+    def __init__(self, model) -> None:
+        import pinocchio as pin
+
+        self._pin = pin
+        self.model = model
+        self.count = 0
+        self._poses = None
+
+    def __call__(self, world, obs, out, leg_index):
+        from walkctl.record.sample import TickSample
+        from walkctl.robot.model import state_from_observation
+
+        if self._poses is None or self.count % 10 == 0:
+            self._poses = world.link_poses()
+        self.count += 1
+        q, v = state_from_observation(obs)
+        pin = self._pin
+        pin.centerOfMass(self.model.model, self.model.data, q, v)
+        pushes = world.push_arrows()
+        return TickSample(
+            time=world.time, link_positions_in_world=self._poses[0], link_quaternions_xyzw_in_world=self._poses[1],
+            com_position_in_world=self.model.data.com[0].copy(), com_velocity_in_world=self.model.data.vcom[0].copy(),
+            v_ref=out.v_ref, leg_torques=out.torques[leg_index], mpc_ms=out.mpc_ms, wbc_ms=out.wbc_ms,
+            planned_footsteps_in_world=out.planned_footsteps_in_world, swing_arc_in_world=out.swing_arc_in_world,
+            push=pushes[0] if pushes else None)
+
+
+class _progress_bar:  # noqa: N801 - used like a function
+    """A Rich progress bar on stderr: simulated time and real-time factor."""
+
+    def __init__(self, total: float) -> None:
+        from rich.console import Console
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.progress = Progress(
+            TextColumn("[bold]sim"), BarColumn(), TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+            TextColumn("RTF {task.fields[rtf]:.2f}"), TimeElapsedColumn(),
+            console=Console(stderr=True), transient=True)
+        self.task = self.progress.add_task("sim", total=total, rtf=0.0)
+        self.progress.start()
+
+    def update(self, sim_time: float, wall: float) -> None:
+        self.progress.update(self.task, completed=sim_time, rtf=sim_time / wall if wall > 0 else 0.0)
+
+    def close(self) -> None:
+        self.progress.stop()
+
+
+def main() -> None:  # pragma: no cover
+    sys.exit(app())

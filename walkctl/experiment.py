@@ -1,0 +1,197 @@
+"""The closed loop: step the world, hand the controller its (noisy, delayed) observation,
+apply its torques, detect falls, collect the summary."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from walkctl.config import Experiment
+from walkctl.control.controller import ControlOutput, upper_body_servo_gains
+from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
+from walkctl.robot.state import Observation
+from walkctl.sim.perturbations import DelayLine, Push, SensorNoise, delay_ticks
+from walkctl.sim.world import TerrainSpec, World, WorldSpec
+
+#: The spec's fall criteria.
+FALL_PELVIS_HEIGHT = 0.55  # [m] above the ground under it
+FALL_TORSO_TILT = math.radians(45.0)
+
+
+class Controller(Protocol):
+    def compute(self, obs: Observation) -> ControlOutput: ...
+
+
+class Recorder(Protocol):
+    def log(self, sample: Any) -> None: ...
+    def event(self, time: float, text: str, level: str = "INFO") -> None: ...
+    def touchdown(self, time: float, position_in_world: np.ndarray, side: str) -> None: ...
+    def close(self) -> None: ...
+
+
+class TimingStats:
+    """Streaming mean / p50 / p99 of a duration [ms] in fixed memory (10 us bins up to 100 ms)."""
+
+    BIN_MS = 0.01
+
+    def __init__(self, max_ms: float = 100.0) -> None:
+        self.counts = np.zeros(int(max_ms / self.BIN_MS) + 1, dtype=np.int64)
+        self.total = 0.0
+        self.n = 0
+
+    def add(self, ms: float) -> None:
+        self.counts[min(int(ms / self.BIN_MS), len(self.counts) - 1)] += 1
+        self.total += ms
+        self.n += 1
+
+    def percentile(self, pct: float) -> float:
+        if self.n == 0:
+            return 0.0
+        index = int(np.searchsorted(np.cumsum(self.counts), math.ceil(pct / 100 * self.n)))
+        return (index + 0.5) * self.BIN_MS
+
+    def summary(self, p50: bool = True) -> dict[str, float]:
+        out = {"mean": round(self.total / self.n, 4) if self.n else 0.0}
+        if p50:
+            out["p50"] = round(self.percentile(50), 4)
+        out["p99"] = round(self.percentile(99), 4)
+        return out
+
+
+def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSpec:
+    t = exp.world.terrain
+    terrain = TerrainSpec(kind=t.kind, **{k: v for k, v in t.model_dump().items() if k != "kind"})
+    if t.kind == "rough" and t.seed is None:
+        terrain = TerrainSpec(kind="rough", amplitude=t.amplitude, wavelength=t.wavelength, seed=exp.seed)
+    vx = abs(exp.controller.v_ref[0])
+    reach = max(20.0, vx * exp.duration * 1.5 + 10.0)
+    pushes = tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes)
+    return WorldSpec(
+        urdf_path=model.urdf_path, timestep=exp.world.timestep, friction=exp.world.friction, terrain=terrain,
+        extent_x=(-min(reach, 20.0) if exp.controller.v_ref[0] < 0 else -5.0, reach), extent_y=(-6.0, 6.0),
+        added_mass=dict(exp.robot.added_mass), link_length=dict(exp.robot.link_length), pushes=pushes,
+        torque_noise_nm=exp.perturbations.noise.torque_nm, seed=exp.seed,
+        servo_gains=upper_body_servo_gains(model.joint_names), gui=gui)
+
+
+@dataclass
+class Summary:
+    experiment: str
+    fell: bool = False
+    fall_time: float | None = None
+    fall_reason: str | None = None
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    real_time_factor: float = 0.0
+    distance: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    mean_velocity: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    steps_taken: int = 0
+    max_torque_ratio: float = 0.0
+    tick_ms: dict[str, float] = field(default_factory=dict)
+    mpc_ms: dict[str, float] = field(default_factory=dict)
+    wbc_ms: dict[str, float] = field(default_factory=dict)
+    qp_failures: int = 0
+    recording: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def detect_fall(world: World, obs: Observation) -> str | None:
+    """The spec's fall: pelvis below 0.55 m above the ground under it, torso tilt > 45 deg, or
+    any body but the feet touching the ground."""
+    x, y, z = obs.position_base_in_world
+    height = z - world.ground_height(x, y)
+    if height < FALL_PELVIS_HEIGHT:
+        return f"pelvis {height:.2f} m above the ground (< {FALL_PELVIS_HEIGHT} m)"
+    up = world.link_world_rotation("utorso")[:, 2]
+    tilt = math.acos(max(-1.0, min(1.0, float(up[2]))))
+    if tilt > FALL_TORSO_TILT:
+        return f"torso tilt {math.degrees(tilt):.0f} deg (> 45 deg)"
+    touching = world.non_foot_ground_contacts()
+    if touching:
+        return f"{', '.join(touching)} touched the ground"
+    return None
+
+
+class ClosedLoop:
+    """Runs one experiment: world + controller (+ recorder) at 1 kHz."""
+
+    def __init__(self, exp: Experiment, model: RobotModel, world: World, controller: Controller,
+                 recorder: Recorder | None = None, recorder_sample: Callable[..., Any] | None = None) -> None:
+        self.exp, self.model, self.world, self.controller = exp, model, world, controller
+        self.recorder = recorder
+        self.recorder_sample = recorder_sample
+        noise = exp.perturbations.noise
+        self.noise = SensorNoise(noise.position_deg, noise.velocity_deg_s,
+                                 np.random.default_rng(np.random.SeedSequence([exp.seed, 0x5E])))
+        self.delay = DelayLine(delay_ticks(exp.perturbations.delay, exp.world.timestep))
+        self.effort_limit = model.effort_limit
+        self.leg_index = np.array([model.joint_names.index(n) for n in LEG_JOINT_NAMES])
+
+    def run(self, duration: float, progress: Callable[[float, float], None] | None = None) -> Summary:
+        exp, world = self.exp, self.world
+        n_ticks = int(round(duration / world.dt))
+        summary = Summary(experiment=exp.name)
+        tick, mpc, wbc = TimingStats(), TimingStats(), TimingStats()
+        max_ratio = 0.0
+        start_xy = world.observe().position_base_in_world[:2].copy()
+        half_tick = n_ticks // 2
+        half_xy, half_time = start_xy.copy(), 0.0
+        pushes_seen: set[int] = set()
+        wall_start = time.perf_counter()
+        obs_true = world.observe()
+        for k in range(n_ticks):
+            if k == half_tick:
+                half_xy, half_time = obs_true.position_base_in_world[:2].copy(), obs_true.time
+            seen = self.delay.push(self.noise.apply(obs_true))
+            t0 = time.perf_counter()
+            out = self.controller.compute(seen)
+            tick.add((time.perf_counter() - t0) * 1e3)
+            mpc.add(out.mpc_ms)
+            wbc.add(out.wbc_ms)
+            summary.qp_failures += int(out.qp_failed)
+            ratio = float(np.max(np.abs(out.torques) / self.effort_limit))
+            max_ratio = max(max_ratio, ratio)
+            if out.touchdown is not None:
+                summary.steps_taken += 1
+                if self.recorder is not None:
+                    self.recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
+            if self.recorder is not None:
+                for i, push in enumerate(exp.perturbations.pushes):
+                    if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
+                        pushes_seen.add(i)
+                        self.recorder.event(obs_true.time, f"push {i}: {list(push.force)} N on {push.link} "
+                                            f"for {push.duration} s")
+            # the world works in the model's joint order (it was built with model.joint_names)
+            world.step(out.torques)
+            if self.recorder is not None and self.recorder_sample is not None:
+                self.recorder.log(self.recorder_sample(world, obs_true, out, self.leg_index))
+            obs_true = world.observe()
+            reason = detect_fall(world, obs_true)
+            if reason is not None:
+                summary.fell, summary.fall_time, summary.fall_reason = True, round(obs_true.time, 4), reason
+                if self.recorder is not None:
+                    self.recorder.event(obs_true.time, f"fall: {reason}", "ERROR")
+                break
+            if progress is not None and (k + 1) % 100 == 0:
+                progress(obs_true.time, time.perf_counter() - wall_start)
+        wall = time.perf_counter() - wall_start
+        end_xy = obs_true.position_base_in_world[:2]
+        summary.sim_time = round(obs_true.time, 4)
+        summary.wall_time = round(wall, 3)
+        summary.real_time_factor = round(obs_true.time / wall, 3) if wall > 0 else 0.0
+        summary.distance = [round(float(x), 4) for x in end_xy - start_xy]
+        if obs_true.time > half_time:
+            mean_v = (end_xy - half_xy) / (obs_true.time - half_time)
+            summary.mean_velocity = [round(float(x), 4) for x in mean_v]
+        summary.max_torque_ratio = round(max_ratio, 4)
+        summary.tick_ms, summary.mpc_ms, summary.wbc_ms = tick.summary(), mpc.summary(False), wbc.summary(False)
+        if progress is not None:
+            progress(obs_true.time, wall)
+        return summary

@@ -1,0 +1,306 @@
+"""The simulated world: PyBullet, the robot, the ground, and the on-board joint servos.
+
+The only module that talks to PyBullet. It knows nothing of the controller: it takes joint
+torques by name order, applies them within the URDF effort limits, steps at the experiment's
+timestep and reports what a robot's sensors would (joint states, base pose and twist).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from walkctl.sim._pybullet import pybullet as p
+from walkctl.sim._pybullet import quiet_stdout
+
+from walkctl import WalkctlError
+from walkctl.robot.state import Observation
+from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
+from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
+
+GRAVITY = 9.81
+#: Links whose ground contact is normal; any other link touching the ground is a fall.
+FOOT_LINKS = ("l_foot", "r_foot")
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    kind: str = "flat"  # flat | rough | slope
+    amplitude: float = 0.0
+    wavelength: float = 1.0
+    seed: int = 0
+    start: float = 0.0
+    increment: float = 0.0
+    every: float = 1.0
+    max: float = 0.0
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """Everything the world needs, already validated (built from the experiment file)."""
+
+    urdf_path: Path
+    timestep: float = 0.001
+    friction: float = 1.0
+    terrain: TerrainSpec = TerrainSpec()
+    extent_x: tuple[float, float] = (-5.0, 40.0)  # terrain area [m] for rough / slope ground
+    extent_y: tuple[float, float] = (-5.0, 5.0)
+    added_mass: Mapping[str, float] | None = None
+    link_length: Mapping[str, float] | None = None
+    pushes: Sequence[Push] = ()
+    torque_noise_nm: float = 0.0
+    seed: int = 0
+    #: Joints held by the on-board PD servo (upper body, as the paper): name -> (kp, kd).
+    servo_gains: Mapping[str, tuple[float, float]] | None = None
+    gui: bool = False
+
+
+def _quat_to_matrix(quat_xyzw: Sequence[float]) -> np.ndarray:
+    return np.array(p.getMatrixFromQuaternion(quat_xyzw)).reshape(3, 3)
+
+
+class World:
+    """PyBullet world with the robot standing at the origin (``reset``) and a torque interface."""
+
+    def __init__(self, spec: WorldSpec, joint_names: Sequence[str]) -> None:
+        self.spec = spec
+        self.dt = spec.timestep
+        self.time = 0.0
+        self.step_count = 0
+        self._rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x70]))
+        with quiet_stdout():
+            self.client = p.connect(p.GUI if spec.gui else p.DIRECT)
+        if self.client < 0:
+            raise WalkctlError("could not start PyBullet (with --gui, is a display available?)")
+        cid = self.client
+        p.resetSimulation(physicsClientId=cid)
+        p.setGravity(0, 0, -GRAVITY, physicsClientId=cid)
+        p.setTimeStep(self.dt, physicsClientId=cid)
+        self.height_grid: HeightGrid | None = None
+        self.ground = self._build_ground()
+        self.robot = self._load_robot()
+        self._index_joints(joint_names)
+        self._pushes = tuple(spec.pushes)
+        for push in self._pushes:
+            if push.link not in self.link_index:
+                raise WalkctlError(f"perturbations.pushes: no link {push.link!r}; links are {sorted(self.link_index)}")
+
+    # --- building ------------------------------------------------------------------------------
+
+    def _build_ground(self) -> int:
+        cid, t = self.client, self.spec.terrain
+        if t.kind == "flat":
+            shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
+            ground = p.createMultiBody(0, shape, physicsClientId=cid)
+        else:
+            cell = 0.05
+            if t.kind == "rough":
+                grid = rough_heights(self.spec.extent_x, self.spec.extent_y, cell, t.amplitude, t.wavelength, t.seed)
+            elif t.kind == "slope":
+                grid = slope_heights(self.spec.extent_x, self.spec.extent_y, cell, t.start, t.increment, t.every, t.max)
+            else:
+                raise WalkctlError(f"world.terrain.kind: expected flat, rough or slope, got {t.kind!r}")
+            self.height_grid = grid
+            nx, ny = grid.heights.shape
+            # PyBullet's heightfield: data[i + j*rows] at column-major (x fastest), centred on the
+            # body origin in x, y and on (min + max) / 2 in z.
+            shape = p.createCollisionShape(
+                p.GEOM_HEIGHTFIELD, meshScale=[cell, cell, 1.0],
+                heightfieldData=grid.heights.T.ravel().tolist(),
+                numHeightfieldRows=nx, numHeightfieldColumns=ny, physicsClientId=cid)
+            center = [grid.x0 + cell * (nx - 1) / 2, grid.y0 + cell * (ny - 1) / 2,
+                      (grid.heights.max() + grid.heights.min()) / 2]
+            ground = p.createMultiBody(0, shape, basePosition=center, physicsClientId=cid)
+        p.changeDynamics(ground, -1, lateralFriction=self.spec.friction, physicsClientId=cid)
+        return ground
+
+    def _load_robot(self) -> int:
+        text = Path(self.spec.urdf_path).read_text()
+        if self.spec.added_mass or self.spec.link_length:
+            text = apply_model_errors(text, self.spec.added_mass or {}, self.spec.link_length or {})
+        self._urdf_text = text
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "robot.urdf"
+            path.write_text(text)
+            return p.loadURDF(str(path), flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.client)
+
+    def _index_joints(self, joint_names: Sequence[str]) -> None:
+        cid, body = self.client, self.robot
+        by_name: dict[str, int] = {}
+        self.link_index: dict[str, int] = {p.getBodyInfo(body, physicsClientId=cid)[0].decode(): -1}
+        self.effort_limit_by_name: dict[str, float] = {}
+        for i in range(p.getNumJoints(body, physicsClientId=cid)):
+            info = p.getJointInfo(body, i, physicsClientId=cid)
+            self.link_index[info[12].decode()] = i
+            if info[2] == p.JOINT_REVOLUTE:
+                by_name[info[1].decode()] = i
+                self.effort_limit_by_name[info[1].decode()] = info[10]
+        missing = sorted(set(joint_names) - set(by_name))
+        if missing:
+            raise WalkctlError(f"the simulated robot lacks joints {missing}")
+        self.joint_names = list(joint_names)
+        self.joint_indices = [by_name[n] for n in self.joint_names]
+        self.effort_limit = np.array([self.effort_limit_by_name[n] for n in self.joint_names])
+        self.link_names = list(self.link_index)
+        self._link_state_indices = [self.link_index[n] for n in self.link_names[1:]]
+        self.foot_link_indices = {self.link_index[n] for n in FOOT_LINKS}
+        dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
+        self._base_inertial_position_in_link = np.array(dyn[3])
+        self._base_inertial_quaternion_in_link = np.array(dyn[4])
+        for link in range(-1, p.getNumJoints(body, physicsClientId=cid)):
+            # No hidden forces: PyBullet's default 0.04 link damping off; friction via the ground.
+            p.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0, lateralFriction=1.0,
+                             physicsClientId=cid)
+        # PyBullet starts every joint with a velocity motor: switch them off for torque control.
+        p.setJointMotorControlArray(body, self.joint_indices, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(self.joint_indices), physicsClientId=cid)
+        servo = self.spec.servo_gains or {}
+        self._servo_mask = np.array([n in servo for n in self.joint_names])
+        self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
+        self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
+        self._servo_target = np.zeros(len(self.joint_names))
+
+    def _sole_corners_in_foot(self, link: str) -> np.ndarray:
+        """The 4 bottom corners (4, 3) of a foot's collision box, in the foot link frame."""
+        import xml.etree.ElementTree as ET
+
+        root = ET.fromstring(self._urdf_text)
+        col = root.find(f"link[@name='{link}']/collision")
+        center = np.array([float(x) for x in col.find("origin").get("xyz").split()])
+        half = np.array([float(x) for x in col.find("geometry/box").get("size").split()]) / 2
+        return np.array([center + [sx * half[0], sy * half[1], -half[2]] for sx in (-1, 1) for sy in (-1, 1)])
+
+    def reset(self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0),
+              clearance: float = 0.0005) -> None:
+        """Place the robot (before the first step only): joints at ``joint_positions``, the
+        pelvis link frame upright above ``base_xy``, the lowest sole corner ``clearance``
+        above the ground under it. Zero velocity."""
+        if self.step_count:
+            raise WalkctlError("World.reset is only allowed before the first step (honest physics)")
+        cid, body = self.client, self.robot
+        for idx, q in zip(self.joint_indices, joint_positions, strict=True):
+            p.resetJointState(body, idx, q, 0.0, physicsClientId=cid)
+        # PyBullet's base pose is its inertial frame, offset *and rotated* from the link frame.
+        pos_inertial, quat_inertial = p.multiplyTransforms(
+            [base_xy[0], base_xy[1], 2.0], [0, 0, 0, 1],
+            self._base_inertial_position_in_link, self._base_inertial_quaternion_in_link)
+        p.resetBasePositionAndOrientation(body, pos_inertial, quat_inertial, physicsClientId=cid)
+        lift = -math.inf
+        for link in FOOT_LINKS:
+            state = p.getLinkState(body, self.link_index[link], computeForwardKinematics=True, physicsClientId=cid)
+            corners = np.array(state[4]) + self._sole_corners_in_foot(link) @ _quat_to_matrix(state[5]).T
+            lift = max(lift, max(self.ground_height(c[0], c[1]) - c[2] for c in corners))
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+        p.resetBasePositionAndOrientation(body, [pos[0], pos[1], pos[2] + lift + clearance], orn,
+                                          physicsClientId=cid)
+        p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
+        self._servo_target = np.asarray(joint_positions, float).copy()
+
+    # --- the loop ------------------------------------------------------------------------------
+
+    def ground_height(self, x: float, y: float) -> float:
+        return 0.0 if self.height_grid is None else self.height_grid.height_at(x, y)
+
+    def observe(self) -> Observation:
+        """True state (sensor noise and delay are added by the caller)."""
+        cid, body = self.client, self.robot
+        states = p.getJointStates(body, self.joint_indices, physicsClientId=cid)
+        q = np.array([s[0] for s in states])
+        v = np.array([s[1] for s in states])
+        com_pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+        lin, ang = p.getBaseVelocity(body, physicsClientId=cid)
+        # The base pose PyBullet reports is the inertial frame (CoM); the URDF link frame is offset.
+        _, quat_link_in_inertial = p.invertTransform([0, 0, 0], self._base_inertial_quaternion_in_link)
+        _, quat_link = p.multiplyTransforms([0, 0, 0], quat, [0, 0, 0], quat_link_in_inertial)
+        rot_link = _quat_to_matrix(quat_link)
+        position_link = np.array(com_pos) - rot_link @ self._base_inertial_position_in_link
+        omega = np.array(ang)
+        linear_link = np.array(lin) + np.cross(omega, position_link - np.array(com_pos))
+        return Observation(self.time, q, v, position_link, np.array(quat_link), linear_link, omega)
+
+    def step(self, commanded_torques: np.ndarray) -> np.ndarray:
+        """Apply torques (joint order of the world) for one timestep and step. The on-board
+        servos add their PD on the upper body; noise is added; the sum is clipped to the URDF
+        effort limits. Returns the torques applied [N m]."""
+        cid, body = self.client, self.robot
+        tau = np.asarray(commanded_torques, float).copy()
+        if self._servo_mask.any():
+            states = p.getJointStates(body, self.joint_indices, physicsClientId=cid)
+            q = np.array([s[0] for s in states])
+            v = np.array([s[1] for s in states])
+            tau += self._servo_mask * (self._servo_kp * (self._servo_target - q) - self._servo_kd * v)
+        if self.spec.torque_noise_nm > 0:
+            tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
+        tau = np.clip(tau, -self.effort_limit, self.effort_limit)
+        p.setJointMotorControlArray(body, self.joint_indices, p.TORQUE_CONTROL, forces=tau.tolist(),
+                                    physicsClientId=cid)
+        for push in active_pushes(self._pushes, self.time):
+            link = self.link_index[push.link]
+            point = (p.getBasePositionAndOrientation(body, physicsClientId=cid)[0] if link == -1
+                     else p.getLinkState(body, link, physicsClientId=cid)[0])
+            p.applyExternalForce(body, link, push.force_in_world, point, p.WORLD_FRAME, physicsClientId=cid)
+        p.stepSimulation(physicsClientId=cid)
+        self.step_count += 1
+        self.time = self.step_count * self.dt
+        return tau
+
+    def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(application point, force) of the pushes acting now (for the recording)."""
+        out = []
+        for push in active_pushes(self._pushes, self.time):
+            link = self.link_index[push.link]
+            point = (p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)[0] if link == -1
+                     else p.getLinkState(self.robot, link, physicsClientId=self.client)[0])
+            out.append((np.array(point), np.array(push.force_in_world, float)))
+        return out
+
+    def non_foot_ground_contacts(self) -> list[str]:
+        """Names of robot links other than the feet touching the ground now."""
+        contacts = p.getContactPoints(self.robot, self.ground, physicsClientId=self.client)
+        names = {c[3] for c in contacts if c[3] not in self.foot_link_indices}
+        return sorted(self.link_names[[*self.link_index.values()].index(i)] for i in names)
+
+    def foot_contact_forces(self) -> dict[str, float]:
+        """Total normal force [N] of each foot on the ground."""
+        contacts = p.getContactPoints(self.robot, self.ground, physicsClientId=self.client)
+        out = dict.fromkeys(FOOT_LINKS, 0.0)
+        for c in contacts:
+            for name in FOOT_LINKS:
+                if c[3] == self.link_index[name]:
+                    out[name] += c[9]
+        return out
+
+    def link_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """URDF link frame positions (L, 3) and quaternions xyzw (L, 4), in ``link_names`` order."""
+        obs = self.observe()
+        states = p.getLinkStates(self.robot, self._link_state_indices, physicsClientId=self.client)
+        positions = np.array([obs.position_base_in_world] + [s[4] for s in states])
+        quaternions = np.array([obs.quaternion_base_in_world_xyzw] + [s[5] for s in states])
+        return positions, quaternions
+
+    def link_world_position(self, link: str) -> np.ndarray:
+        idx = self.link_index[link]
+        if idx == -1:
+            return self.observe().position_base_in_world
+        return np.array(p.getLinkState(self.robot, idx, physicsClientId=self.client)[4])
+
+    def link_world_rotation(self, link: str) -> np.ndarray:
+        idx = self.link_index[link]
+        if idx == -1:
+            return _quat_to_matrix(self.observe().quaternion_base_in_world_xyzw)
+        return _quat_to_matrix(p.getLinkState(self.robot, idx, physicsClientId=self.client)[5])
+
+    def close(self) -> None:
+        if self.client >= 0 and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = -1
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
