@@ -151,10 +151,12 @@ class World:
         dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         self._base_inertial_position_in_link = np.array(dyn[3])
         self._base_inertial_quaternion_in_link = np.array(dyn[4])
+        # No hidden forces: PyBullet's default 0.04 velocity damping (a property of the whole
+        # multibody, set through the base) off.
+        p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
         for link in range(-1, p.getNumJoints(body, physicsClientId=cid)):
-            # No hidden forces: PyBullet's default 0.04 link damping off; friction via the ground.
-            p.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0, lateralFriction=1.0,
-                             physicsClientId=cid)
+            # PyBullet multiplies the two bodies' coefficients: robot 1.0 x ground = world.friction.
+            p.changeDynamics(body, link, lateralFriction=1.0, physicsClientId=cid)
         # PyBullet starts every joint with a velocity motor: switch them off for torque control.
         p.setJointMotorControlArray(body, self.joint_indices, p.VELOCITY_CONTROL,
                                     forces=[0.0] * len(self.joint_indices), physicsClientId=cid)

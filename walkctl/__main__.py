@@ -1,0 +1,3 @@
+from walkctl.cli import app
+
+app(prog_name="walkctl")
