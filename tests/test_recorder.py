@@ -208,10 +208,21 @@ def test_row_counts(recording: tuple[Path, list[str], dict[str, int]]) -> None:
 
 
 def test_values_round_trip(recording: tuple[Path, list[str], dict[str, int]]) -> None:
+    """Every tick's value at its exact tick time (Rerun reads the buffers later: a reused view would corrupt them)."""
     path, link_names, _ = recording
+    t_ns = np.array(column_values(path, "/plots/torque/l_leg_kny", "sim_time"), dtype="timedelta64[ns]").astype(int)
     torques = np.array(column_values(path, "/plots/torque/l_leg_kny", "Scalars:scalars")).ravel()
-    t = np.arange(N_TICKS) * DT_S
-    np.testing.assert_allclose(np.sort(torques), np.sort(np.sin(2 * np.pi * t + 3) * 50.0))
+    order = np.argsort(t_ns)
+    k = np.arange(N_TICKS)
+    np.testing.assert_array_equal(t_ns[order], k * 1_000_000)
+    np.testing.assert_allclose(torques[order], np.sin(2 * np.pi * k * DT_S + 3) * 50.0)
+
+    pose_t_ns = np.array(column_values(path, "/world/robot", "sim_time"), dtype="timedelta64[ns]").astype(int)
+    translations = np.array([row[0] for row in column_values(path, "/world/robot", "Transform3D:translation")])
+    pelvis = np.array([f[0] == "pelvis" for f in column_values(path, "/world/robot", "Transform3D:child_frame")])
+    positions0, _ = zero_posture_link_poses(link_names)
+    expected_x = positions0[link_names.index("pelvis"), 0] + 0.3 * pose_t_ns[pelvis] * 1e-9
+    np.testing.assert_allclose(translations[pelvis, 0], expected_x, atol=1e-6)
     child_frames = [f[0] for f in column_values(path, "/world/robot", "Transform3D:child_frame")]
     assert Counter(child_frames) == Counter(link_names * (len(child_frames) // len(link_names)))
     parent_frames = {f[0] for f in column_values(path, "/world/robot", "Transform3D:parent_frame")}

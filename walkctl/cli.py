@@ -93,7 +93,7 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
     recorder = None
     try:
         world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
-        controller = build_controller(model, exp.controller, nominal_q)
+        controller = build_controller(model, exp.controller, exp.world.friction)
         sampler = None
         if recording is not None:
             from walkctl.record.rerun import RerunRecorder

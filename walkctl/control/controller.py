@@ -83,5 +83,12 @@ class StandPlaceholder:
         return ControlOutput(torques=tau, wbc_ms=ms)
 
 
-def build_controller(model: RobotModel, config: ControllerConfig, nominal_q: np.ndarray) -> StandPlaceholder:
-    return StandPlaceholder(model, config, nominal_q)
+def build_controller(model: RobotModel, config: ControllerConfig, friction: float):
+    """The controller for ``config.mode``: ``stand`` (double-support balance) or ``walk``."""
+    from walkctl.control.stand import StandController
+    from walkctl.control.wbc.controller import WholeBodyController
+
+    wbc = WholeBodyController(model, friction)
+    if config.mode == "stand":
+        return StandController(model, wbc)
+    raise NotImplementedError("controller.mode: walk")

@@ -83,6 +83,11 @@ class RobotModel:
         self.data = m.createData()
         self.sole_frame_id = {s: m.getFrameId(f"{SIDE_PREFIX[s]}_sole") for s in SIDES}
         self.total_mass = float(pin.computeTotalMass(m))
+        self._zero_v = np.zeros(self.nv)
+        #: v-indices of the 12 leg joints (LEG_JOINT_NAMES order).
+        self.leg_v_indices = np.array([self.joints[n].idx_v for n in LEG_JOINT_NAMES])
+        #: v-indices of the 16 upper-body joints, in model order.
+        self.upper_v_indices = np.array([self.joints[n].idx_v for n in self.joint_names if n not in LEG_JOINT_NAMES])
 
     def joint_vector(self, values: dict[str, float]) -> np.ndarray:
         """Joint positions by name -> array in Pinocchio order (missing names are 0)."""
@@ -103,6 +108,10 @@ class RobotModel:
         soles = [self.data.oMf[self.sole_frame_id[s]].translation for s in SIDES]
         q[0:3] -= (soles[0] + soles[1]) / 2
         return q
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
+        """All the kinematics and dynamics a control tick needs, computed once."""
+        return _compute_state(self, q, v)
 
     def com(self, q: np.ndarray) -> np.ndarray:
         return pin.centerOfMass(self.model, self.data, q).copy()
@@ -125,3 +134,58 @@ def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         obs.joint_velocities,
     ])
     return q, v
+
+
+@dataclass
+class RobotState:
+    """One tick's kinematics and dynamics, computed once (``RobotModel.update``) and read by
+    every task and constraint. Arrays belong to the snapshot; treat them as read-only.
+
+    Frames: ``*_local`` quantities are in the sole frame (6D: linear then angular);
+    Jacobians map v (34) to spatial velocity; ``*_bias`` are J-dot v (classical accelerations
+    at qdd = 0).
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    mass_matrix: np.ndarray  # M (nv, nv)
+    nonlinear_effects: np.ndarray  # h = C v + g (nv,)
+    position_com_in_world: np.ndarray
+    velocity_com_in_world: np.ndarray
+    jacobian_com: np.ndarray  # (3, nv), world
+    bias_com: np.ndarray  # (3,) J_com-dot v, world
+    rotation_base_to_world: np.ndarray
+    angular_velocity_base_in_world: np.ndarray
+    transform_sole_to_world: dict[str, pin.SE3]
+    jacobian_sole_local: dict[str, np.ndarray]  # (6, nv)
+    bias_sole_local: dict[str, np.ndarray]  # (6,) classical acceleration at qdd = 0
+    velocity_sole_local: dict[str, np.ndarray]  # (6,) spatial velocity in the sole frame
+
+
+def _compute_state(self: RobotModel, q: np.ndarray, v: np.ndarray) -> RobotState:
+    m, d = self.model, self.data
+    zero = self._zero_v
+    pin.computeAllTerms(m, d, q, v)  # M, h, joint Jacobians, CoM and its Jacobian, kinematics
+    mass = d.M
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    nle = d.nle.copy()
+    jcom = d.Jcom.copy()
+    pin.forwardKinematics(m, d, q, v, zero)  # accelerations at qdd = 0 for the biases
+    pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
+    pin.updateFramePlacements(m, d)
+    local = pin.ReferenceFrame.LOCAL
+    transforms, jac, bias, vel = {}, {}, {}, {}
+    for side in SIDES:
+        fid = self.sole_frame_id[side]
+        transforms[side] = d.oMf[fid].copy()
+        jac[side] = pin.getFrameJacobian(m, d, fid, local)
+        bias[side] = pin.getFrameClassicalAcceleration(m, d, fid, local).vector.copy()
+        vel[side] = pin.getFrameVelocity(m, d, fid, local).vector.copy()
+    rotation = d.oMi[1].rotation.copy()
+    return RobotState(
+        q=q, v=v, mass_matrix=mass, nonlinear_effects=nle,
+        position_com_in_world=d.com[0].copy(), velocity_com_in_world=d.vcom[0].copy(), jacobian_com=jcom,
+        bias_com=d.acom[0].copy(), rotation_base_to_world=rotation,
+        angular_velocity_base_in_world=rotation @ v[3:6],
+        transform_sole_to_world=transforms, jacobian_sole_local=jac, bias_sole_local=bias, velocity_sole_local=vel)
+

@@ -1,0 +1,147 @@
+"""The whole-body QP on the real model: its answer obeys the physics it was given."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from walkctl.control.wbc.constraints import contact_wrench_matrix
+from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
+from walkctl.control.wbc.qp import QPSettings
+from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH, SIDES, RobotModel
+
+TIGHT = QPSettings(eps_abs=1e-10, eps_rel=1e-10, max_iter=20000, polish=True)
+SUPPORTS = {"double": (True, True), "left": (True, False), "right": (False, True)}
+
+
+def _state(model: RobotModel, seed: int):
+    rng = np.random.default_rng(seed)
+    q = model.standing_configuration()
+    q[7:] += rng.normal(0.0, 0.05, len(q) - 7)
+    v = rng.normal(0.0, 0.3, model.nv)
+    return model.update(q, v)
+
+
+def _request(support: str, rng: np.random.Generator) -> WbcRequest:
+    contact = dict(zip(SIDES, SUPPORTS[support], strict=True))
+    swing = {s: rng.normal(0.0, 1.0, 6) for s in SIDES if not contact[s]}
+    return WbcRequest(contact, rng.normal(0.0, 0.5, 3), rng.normal(0.0, 0.5, 3), swing)
+
+
+@pytest.mark.parametrize("support", list(SUPPORTS))
+@pytest.mark.parametrize("seed", range(3))
+def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotModel, support: str, seed: int) -> None:
+    state = _state(model, seed)
+    wbc = WholeBodyController(model, friction=0.8, settings=TIGHT)
+    request = _request(support, np.random.default_rng(seed))
+    result = wbc.solve(state, request)
+    assert result.solved, result.status
+    qdd, tau, lam = result.joint_accelerations, result.torques, result.wrench_sole_local
+    # full Eq. 2: M qdd + h = S tau + sum_i J_i^T lambda_i (upper-body qdd = 0 by construction)
+    rhs = np.concatenate([np.zeros(6), tau]) + sum(state.jacobian_sole_local[s].T @ lam[s] for s in SIDES)
+    lhs = state.mass_matrix @ qdd + state.nonlinear_effects
+    assert np.max(np.abs(lhs - rhs)) < 1e-6 * np.max(np.abs(state.nonlinear_effects))
+    np.testing.assert_array_equal(qdd[model.upper_v_indices], 0.0)
+    assert np.all(np.abs(tau) <= model.effort_limit + 1e-9)
+    mu = 0.8 / np.sqrt(2)
+    for side in SIDES:
+        fx, fy, fz, tx, ty, tz = lam[side]
+        if request.in_contact[side]:
+            acc = state.jacobian_sole_local[side] @ qdd + state.bias_sole_local[side]
+            assert np.max(np.abs(acc)) < 1e-6
+            assert fz >= -1e-6
+            assert abs(fx) <= mu * fz + 1e-6 and abs(fy) <= mu * fz + 1e-6
+            assert abs(tx) <= FOOT_WIDTH / 2 * fz + 1e-6 and abs(ty) <= FOOT_LENGTH / 2 * fz + 1e-6
+        else:
+            np.testing.assert_allclose(lam[side], 0.0, atol=1e-6)
+
+
+def test_cop_is_inside_the_foot(model: RobotModel) -> None:
+    state = _state(model, 5)
+    wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
+    # a large sideways CoM acceleration in single support drives the CoP to the foot's edge
+    result = wbc.solve(state, WbcRequest({"left": True, "right": False}, np.array([0.0, 3.0, 0.0]), np.zeros(3),
+                                         {"right": np.zeros(6)}))
+    fx, fy, fz, tx, ty, tz = result.wrench_sole_local["left"]
+    cop = np.array([-ty / fz, tx / fz])
+    assert abs(cop[0]) <= FOOT_LENGTH / 2 + 1e-6 and abs(cop[1]) <= FOOT_WIDTH / 2 + 1e-6
+
+
+def test_infeasible_request_gives_a_bounded_valid_answer(model: RobotModel) -> None:
+    state = _state(model, 1)
+    wbc = WholeBodyController(model, friction=1.0)
+    for acc in (np.array([50.0, 0, 0]), np.array([0, 0, 50.0]), np.array([0, 0, -50.0]), np.full(3, 1e6)):
+        result = wbc.solve(state, WbcRequest({"left": True, "right": False}, acc, np.full(3, 100.0),
+                                             {"right": np.full(6, 1e3)}))
+        assert np.all(np.isfinite(result.torques))
+        assert np.all(np.abs(result.torques) <= model.effort_limit)
+
+
+def test_fallback_on_solver_failure_is_the_last_good_torque_decayed(model: RobotModel) -> None:
+    state = _state(model, 2)
+    wbc = WholeBodyController(model, friction=1.0)
+    good = wbc.solve(state, _request("double", np.random.default_rng(0)))
+    assert good.solved
+    wbc.workspace._solver.update_settings(max_iter=1)
+    failed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(1)))
+    assert not failed.solved
+    np.testing.assert_allclose(failed.torques, good.torques * wbc.fallback_decay)
+
+
+def test_fixed_pattern_covers_every_state(model: RobotModel) -> None:
+    wbc = WholeBodyController(model, friction=1.0)
+    wbc.solve(_state(model, 0), _request("double", np.random.default_rng(0)))
+    for seed in range(4):
+        for support in SUPPORTS:
+            objective, constraint = wbc.build(_state(model, 10 + seed), _request(support, np.random.default_rng(seed)))
+            assert wbc.workspace.covers(objective.H, constraint.G)
+
+
+def test_wrench_cone_rows() -> None:
+    cone = contact_wrench_matrix(1.0)
+    assert np.all(cone @ np.array([0, 0, 100.0, 0, 0, 0]) >= 0)  # pure normal force: inside
+    assert np.any(cone @ np.array([80.0, 0, 100.0, 0, 0, 0]) < 0)  # beyond mu/sqrt(2): outside
+    assert np.any(cone @ np.array([0, 0, 100.0, 0, FOOT_LENGTH / 2 * 100 + 1, 0]) < 0)  # CoP beyond the toe
+
+
+# --- Jacobians and J-dot v against finite differences -----------------------------------------------
+
+
+def _along(model: RobotModel, q: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
+    return pin.integrate(model.model, q, v * t)  # constant generalised velocity: qdd = 0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sole_jacobian_and_bias_against_finite_differences(model: RobotModel, seed: int) -> None:
+    state = _state(model, seed)
+    h = 1e-4
+    for side in SIDES:
+        fid = model.sole_frame_id[side]
+
+        def pose(t: float, fid: int = fid) -> pin.SE3:
+            pin.framesForwardKinematics(model.model, model.data, _along(model, state.q, state.v, t))
+            return model.data.oMf[fid].copy()
+
+        before, now, after = pose(-h), pose(0.0), pose(h)
+        rotation = now.rotation
+        velocity_world = (after.translation - before.translation) / (2 * h)
+        omega_world = pin.log3(after.rotation @ before.rotation.T) / (2 * h)
+        twist = state.jacobian_sole_local[side] @ state.v
+        np.testing.assert_allclose(twist[:3], rotation.T @ velocity_world, atol=1e-6)
+        np.testing.assert_allclose(twist[3:], rotation.T @ omega_world, atol=1e-6)
+        acceleration_world = (after.translation - 2 * now.translation + before.translation) / h**2
+        np.testing.assert_allclose(state.bias_sole_local[side][:3], rotation.T @ acceleration_world, atol=2e-4)
+        h2 = 1e-3
+        omega = [pin.log3(pose(t + h2 / 2).rotation @ pose(t - h2 / 2).rotation.T) / h2 for t in (-h2, h2)]
+        np.testing.assert_allclose(state.bias_sole_local[side][3:], rotation.T @ (omega[1] - omega[0]) / (2 * h2),
+                                   atol=2e-3)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_com_jacobian_and_bias_against_finite_differences(model: RobotModel, seed: int) -> None:
+    state = _state(model, seed)
+    h = 1e-4
+    com = [model.com(_along(model, state.q, state.v, t)) for t in (-h, 0.0, h)]
+    np.testing.assert_allclose(state.jacobian_com @ state.v, (com[2] - com[0]) / (2 * h), atol=1e-7)
+    np.testing.assert_allclose(state.bias_com, (com[2] - 2 * com[1] + com[0]) / h**2, atol=2e-4)

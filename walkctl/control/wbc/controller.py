@@ -1,0 +1,167 @@
+"""The paper's low level (Sec. II): desired Cartesian accelerations of the CoM, the feet and
+the torso + the support state -> joint accelerations and contact wrenches (one QP, Eq. 4)
+-> joint torques from the equations of motion (Eq. 2)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from walkctl.control.wbc import constraints as cons
+from walkctl.control.wbc import tasks
+from walkctl.control.wbc.layout import Layout
+from walkctl.control.wbc.qp import QPSettings, QPWorkspace
+from walkctl.robot.model import SIDES, RobotModel, RobotState
+
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class WbcWeights:
+    """Task weights: ordered so that the CoM and the swing foot dominate, the torso follows,
+    and regularisation only picks among equivalent answers."""
+
+    com: float = 100.0
+    base_orientation: float = 10.0
+    swing_foot: float = 100.0
+    force_distribution: float = 1e-5  # per N^2, scaled per foot by the CoM's distance to it
+    wrench_regularization: float = 1e-7
+    acceleration_regularization: float = 1e-3
+
+
+@dataclass
+class WbcRequest:
+    """What the high level asks for this tick."""
+
+    in_contact: dict[str, bool]
+    acceleration_com_in_world: np.ndarray  # [m/s^2]
+    angular_acceleration_base_in_world: np.ndarray  # [rad/s^2]
+    acceleration_sole_local: dict[str, np.ndarray] = field(default_factory=dict)  # swing feet, 6D
+
+
+@dataclass
+class WbcResult:
+    torques: np.ndarray  # (28,) model joint order [N m]
+    joint_accelerations: np.ndarray  # (nv,) qdd with the upper body at 0
+    wrench_sole_local: dict[str, np.ndarray]  # (6,) [N, N m] per foot
+    solved: bool
+    status: str
+    iterations: int
+
+
+def regulate_com_acceleration(acceleration: np.ndarray, friction: float) -> np.ndarray:
+    """The paper's acceleration regulator: threshold requests that no contact could deliver
+    (horizontal beyond the friction pyramid, vertical beyond free fall or a 1 g push)."""
+    out = np.array(acceleration, dtype=float)
+    limit = 0.9 * friction / math.sqrt(2.0) * GRAVITY
+    norm = float(np.linalg.norm(out[:2]))
+    if norm > limit:
+        out[:2] *= limit / norm
+    out[2] = min(max(out[2], -0.9 * GRAVITY), GRAVITY)
+    return out
+
+
+class WholeBodyController:
+    def __init__(self, model: RobotModel, friction: float, weights: WbcWeights = WbcWeights(),
+                 settings: QPSettings = QPSettings(), fallback_decay: float = 0.95) -> None:
+        self.model = model
+        self.layout = Layout.for_model(model)
+        self.friction = friction
+        self.weights = weights
+        self.cone = cons.contact_wrench_matrix(friction)
+        self.max_normal_force = 4.0 * model.total_mass * GRAVITY
+        self.leg_effort = model.effort_limit[model.leg_v_indices - 6]
+        self.fallback_decay = fallback_decay
+        self._reg_qdd = tasks.weighted(tasks.acceleration_regularization(self.layout),
+                                       weights.acceleration_regularization)
+        self._last_good: np.ndarray | None = None
+        self._failures_in_a_row = 0
+        self.workspace: QPWorkspace | None = None
+        self._settings = settings
+
+    # --- build (inspectable) ----------------------------------------------------------------
+
+    def build(self, state: RobotState, request: WbcRequest) -> tuple[tasks.Objective, cons.Constraint]:
+        L, w = self.layout, self.weights
+        com = regulate_com_acceleration(request.acceleration_com_in_world, self.friction)
+        terms = [tasks.weighted(tasks.com_acceleration(state, L, com), w.com),
+                 tasks.weighted(tasks.base_angular_acceleration(state, L, request.angular_acceleration_base_in_world),
+                                w.base_orientation),
+                 self._reg_qdd]
+        soles = {s: state.transform_sole_to_world[s].translation for s in SIDES}
+        share = tasks.force_distribution_weights(state.position_com_in_world, soles)
+        for side in SIDES:
+            if request.in_contact[side]:
+                weight = w.wrench_regularization + w.force_distribution * share[side]
+                terms.append(tasks.weighted(tasks.wrench_regularization(L, side), weight))
+            else:
+                terms.append(tasks.weighted(tasks.wrench_regularization(L, side), w.wrench_regularization))
+                target = request.acceleration_sole_local.get(side)
+                if target is not None:
+                    terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, target), w.swing_foot))
+        H = sum(t.H for t in terms)
+        c = sum(t.c for t in terms)
+        constraint = cons.stack([
+            cons.floating_base_dynamics(state, L),
+            *[cons.contact_acceleration(state, L, s, request.in_contact[s]) for s in SIDES],
+            *[cons.contact_wrench(L, s, self.cone, request.in_contact[s], self.max_normal_force) for s in SIDES],
+            cons.joint_torque_limits(state, L, self.model.leg_v_indices, self.leg_effort),
+        ])
+        return tasks.Objective(H, c), constraint
+
+    def _pattern(self, state: RobotState) -> QPWorkspace:
+        """Fixed sparsity: every entry that is nonzero in some state and support (structural
+        zeros, e.g. the left foot's Jacobian on the right leg, stay out)."""
+        rng = np.random.default_rng(0)
+        p_mask = np.zeros((self.layout.n, self.layout.n), bool)
+        a_mask = None
+        for _ in range(3):
+            q = state.q.copy()
+            q[7:] += rng.normal(0.0, 0.3, len(q) - 7)
+            probe = self.model.update(q, rng.normal(size=self.model.nv))
+            for left, right in ((True, True), (True, False), (False, True)):
+                swing = {s: np.ones(6) for s, c in zip(SIDES, (left, right), strict=True) if not c}
+                obj, con = self.build(probe, WbcRequest({"left": left, "right": right}, np.ones(3), np.ones(3), swing))
+                p_mask |= obj.H != 0
+                a_mask = con.G != 0 if a_mask is None else a_mask | (con.G != 0)
+        return QPWorkspace(p_mask, a_mask, self._settings)
+
+    # --- solve ------------------------------------------------------------------------------
+
+    def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
+        objective, constraint = self.build(state, request)
+        if self.workspace is None:
+            self.workspace = self._pattern(state)
+        x = self.workspace.solve(objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
+        L = self.layout
+        if x is not None:
+            torques = self.torques_from_solution(state, x)
+            limit = self.model.effort_limit
+            if np.all(np.isfinite(torques)):
+                torques = np.clip(torques, -limit, limit)
+                self._last_good, self._failures_in_a_row = torques, 0
+                qdd = np.zeros(self.model.nv)
+                qdd[L.active_v] = x[L.qdd]
+                return WbcResult(torques, qdd, {s: x[L.wrench(s)].copy() for s in SIDES}, True,
+                                 self.workspace.last_status, self.workspace.last_iterations)
+        # Fallback: the last good torques, decayed, so that a transient failure is bridged and a
+        # persistent one fades out instead of holding stale torques.
+        self._failures_in_a_row += 1
+        if self._last_good is None:
+            torques = np.zeros(len(self.model.joint_names))
+        else:
+            torques = self._last_good * self.fallback_decay ** self._failures_in_a_row
+        return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False,
+                         self.workspace.last_status, self.workspace.last_iterations)
+
+    def torques_from_solution(self, state: RobotState, x: np.ndarray) -> np.ndarray:
+        """Eq. 2, actuated rows: tau = M_a qdd + h_a - J_a^T lambda (upper body: gravity and
+        coupling compensation with its accelerations at zero)."""
+        L = self.layout
+        rows = np.arange(6, self.model.nv)
+        tau = state.mass_matrix[np.ix_(rows, L.active_v)] @ x[L.qdd] + state.nonlinear_effects[rows]
+        for side in SIDES:
+            tau -= state.jacobian_sole_local[side][:, rows].T @ x[L.wrench(side)]
+        return tau

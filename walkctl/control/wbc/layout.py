@@ -1,0 +1,39 @@
+"""The whole-body QP's decision variables (Sec. II, step 3 of the paper):
+
+    x = [qdd_base (6), qdd_legs (12), lambda_left (6), lambda_right (6)]
+
+Upper-body accelerations are fixed at zero (step 2) and so are not variables. Each foot's
+contact wrench lambda = [force (3), torque (3)] is expressed in its sole frame, at the sole
+centre, so that the CoP and friction constraints are plain bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from walkctl.robot.model import SIDES, RobotModel
+
+
+@dataclass(frozen=True)
+class Layout:
+    active_v: np.ndarray  # v-indices that are variables: base (0..5) then the legs
+    n_qdd: int
+    n: int
+    wrench_start: dict[str, int]
+
+    @classmethod
+    def for_model(cls, model: RobotModel) -> Layout:
+        active = np.concatenate([np.arange(6), model.leg_v_indices])
+        n_qdd = len(active)
+        starts = {side: n_qdd + 6 * i for i, side in enumerate(SIDES)}
+        return cls(active_v=active, n_qdd=n_qdd, n=n_qdd + 6 * len(SIDES), wrench_start=starts)
+
+    def wrench(self, side: str) -> slice:
+        s = self.wrench_start[side]
+        return slice(s, s + 6)
+
+    @property
+    def qdd(self) -> slice:
+        return slice(0, self.n_qdd)

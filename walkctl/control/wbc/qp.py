@@ -1,0 +1,90 @@
+"""OSQP workspace for the whole-body QP: the sparsity pattern is fixed at set-up, matrices
+are updated in place every tick, and the solver is warm-started.
+
+The only module that knows OSQP's form:  min 1/2 x^T P x + q^T x  s.t.  l <= A x <= u.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+SOLVED = {1, 2}  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
+_TINY = 1e-30  # stands in for a structural entry that happens to be 0 at set-up
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    eps_abs: float = 1e-5
+    eps_rel: float = 1e-5
+    max_iter: int = 2000
+    polish: bool = False
+    rho: float = 0.1
+    adaptive_rho_interval: int = 25
+
+
+class _Pattern:
+    """A fixed CSC pattern and the (row, col) of each stored entry, in CSC order."""
+
+    def __init__(self, mask: np.ndarray) -> None:
+        cols, rows = np.nonzero(mask.T)  # column-major order = CSC order
+        self.rows, self.cols = rows, cols
+        self.shape = mask.shape
+
+    def values(self, dense: np.ndarray, out: np.ndarray) -> np.ndarray:
+        np.take(dense.ravel(), self.rows * self.shape[1] + self.cols, out=out)
+        return out
+
+    def matrix(self, dense: np.ndarray) -> sp.csc_matrix:
+        data = dense[self.rows, self.cols].copy()
+        data[data == 0.0] = _TINY
+        return sp.csc_matrix((data, (self.rows, self.cols)), shape=self.shape)
+
+
+class QPWorkspace:
+    """Set up once with pattern masks for P (upper triangle used) and A."""
+
+    def __init__(self, p_mask: np.ndarray, a_mask: np.ndarray, settings: QPSettings = QPSettings()) -> None:
+        n = p_mask.shape[0]
+        self._p = _Pattern(np.triu(p_mask | np.eye(n, dtype=bool)))
+        self._a = _Pattern(a_mask)
+        self._px = np.zeros(len(self._p.rows))
+        self._ax = np.zeros(len(self._a.rows))
+        self.settings = settings
+        self._solver: osqp.OSQP | None = None
+        self.n, self.m = n, a_mask.shape[0]
+        self.last_status = "not run"
+        self.last_iterations = 0
+
+    def _setup(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        s = self.settings
+        self._solver = osqp.OSQP()
+        self._solver.setup(self._p.matrix(np.triu(P)), q, self._a.matrix(A), lower, upper, verbose=False,
+                           eps_abs=s.eps_abs, eps_rel=s.eps_rel, max_iter=s.max_iter, polishing=s.polish,
+                           warm_starting=True, rho=s.rho, adaptive_rho_interval=s.adaptive_rho_interval,
+                           raise_error=False)
+
+    def solve(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+              ) -> np.ndarray | None:
+        """Solve with the dense matrices' values at the fixed pattern; None if OSQP did not solve."""
+        if self._solver is None:
+            self._setup(P, q, A, lower, upper)
+        else:
+            self._solver.update(q=q, l=lower, u=upper, Px=self._p.values(P, self._px), Ax=self._a.values(A, self._ax))
+        result = self._solver.solve()
+        self.last_status = result.info.status
+        self.last_iterations = result.info.iter
+        if result.info.status_val not in SOLVED or result.x is None or not np.all(np.isfinite(result.x)):
+            return None
+        return result.x
+
+    def covers(self, P: np.ndarray, A: np.ndarray) -> bool:
+        """True if every nonzero of P (upper) and A lies in the fixed pattern (for tests)."""
+        p_in = np.zeros(P.shape, bool)
+        p_in[self._p.rows, self._p.cols] = True
+        a_in = np.zeros(A.shape, bool)
+        a_in[self._a.rows, self._a.cols] = True
+        return bool(np.all((np.triu(P) != 0) <= p_in) and np.all((A != 0) <= a_in))
