@@ -64,8 +64,7 @@ class QPWorkspace:
         self._solver = osqp.OSQP()
         self._solver.setup(self._p.matrix(np.triu(P)), q, self._a.matrix(A), lower, upper, verbose=False,
                            eps_abs=s.eps_abs, eps_rel=s.eps_rel, max_iter=s.max_iter, polishing=s.polish,
-                           warm_starting=True, rho=s.rho, adaptive_rho_interval=s.adaptive_rho_interval,
-                           raise_error=False)
+                           warm_starting=True, rho=s.rho, adaptive_rho_interval=s.adaptive_rho_interval)
 
     def solve(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
               ) -> np.ndarray | None:
@@ -74,7 +73,7 @@ class QPWorkspace:
             self._setup(P, q, A, lower, upper)
         else:
             self._solver.update(q=q, l=lower, u=upper, Px=self._p.values(P, self._px), Ax=self._a.values(A, self._ax))
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)
         self.last_status = result.info.status
         self.last_iterations = result.info.iter
         if result.info.status_val not in SOLVED or result.x is None or not np.all(np.isfinite(result.x)):
