@@ -28,9 +28,11 @@ STEP_PERIOD_S = 0.5
 
 @pytest.fixture(autouse=True)
 def strict_rerun() -> Iterator[None]:
+    """Bad arguments to Rerun raise instead of warning."""
+    previous = rr.strict_mode()
     rr.set_strict_mode(True)
     yield
-    rr.set_strict_mode(False)
+    rr.set_strict_mode(previous)
 
 
 def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -130,7 +132,9 @@ def synthetic_run(recorder: RerunRecorder | NullRecorder, link_names: list[str],
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str], dict[str, int]]:
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, list[str], dict[str, int]]]:
+    """~2 s of synthetic walking recorded once for the module (strict: set here, before the autouse fixture)."""
+    previous = rr.strict_mode()
     rr.set_strict_mode(True)
     path = tmp_path_factory.mktemp("rec") / "run.rrd"
     link_names = load_link_names(URDF)
@@ -147,7 +151,8 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]
         counts = synthetic_run(recorder, link_names, N_TICKS)
         recorder.event(N_TICKS * DT_S, "fall: torso tilt 50 deg", level="ERROR")  # closing mid-chunk, as on a fall
     recorder.close()  # a second close is a no-op
-    return path, link_names, counts
+    rr.set_strict_mode(previous)
+    yield path, link_names, counts
 
 
 def temporal_rows(path: Path) -> Counter[str]:

@@ -1,9 +1,10 @@
 """Rerun recording of a walking run: buffered per tick, sent in columns, streamed to one .rrd file.
 
 Per-entity ``rr.log`` costs 30-60 us, so nothing here calls it per tick: ``log()`` copies the sample
-into preallocated NumPy buffers and every ``flush_every`` ticks each entity gets one ``send_columns``.
-Scalars are kept at the tick rate, link poses (and the CoM, plan, swing arc, push) every ``pose_every``
-ticks. Entity names are the contract of docs ``interface.md`` ("Rerun recording").
+into preallocated NumPy buffers and every ``flush_every`` ticks each entity gets one chunk (the scalars
+as one Arrow record batch, the rest with ``send_columns``). Scalars are kept at the tick rate, link
+poses (and the CoM, plan, swing arc, push) every ``pose_every`` ticks; ``rr.log`` only for rare events.
+Entity names follow the "Rerun recording" contract of the interface spec.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ from types import TracebackType
 from typing import Protocol
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import Chunk
 
 from walkctl.record.sample import LinkShape, TickSample
 
@@ -117,6 +120,10 @@ class RerunRecorder:
     """Records a run to ``path`` (.rrd) with the default layout stored in the file.
 
     Call ``log`` every tick; ``close`` (or the context manager) writes what is still buffered.
+    ``link_names`` orders the rows of the samples' link arrays, ``leg_joint_names`` their torques.
+    ``write_footer=False`` keeps memory flat however long the run: with the footer (Rerun's default,
+    a chunk manifest for random access) the file sink holds ~1.6 kB per chunk until close, about
+    0.5 MB per simulated second at ``flush_every=100`` and a tenth of that at 1000.
     """
 
     def __init__(
@@ -130,7 +137,10 @@ class RerunRecorder:
         flush_every: int = 100,
         pose_every: int = 10,
         recording_id: str | None = None,
+        write_footer: bool = True,
     ) -> None:
+        if not link_names:
+            raise ValueError("link_names is empty: the recorder needs the robot's links")
         if flush_every < 1 or pose_every < 1:
             raise ValueError(f"flush_every and pose_every must be >= 1, got {flush_every} and {pose_every}")
         unknown = sorted({shape.link for shape in link_shapes} - set(link_names))
@@ -145,7 +155,8 @@ class RerunRecorder:
         self._rec = rr.RecordingStream("walkctl", recording_id=recording_id)
         self._rec.set_log_time_enabled(False)  # no wall clock: same seed, byte-comparable files
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        self._rec.save(path, default_blueprint=_default_blueprint())
+        tracked_link = "pelvis" if "pelvis" in link_names else link_names[0]
+        self._rec.save(path, default_blueprint=_default_blueprint(tracked_link), write_footer=write_footer)
         self._rec.send_recording_name(experiment_name)
 
         # Scalars, one column per plot entity, every tick.
@@ -160,8 +171,10 @@ class RerunRecorder:
         ]
         self._n_leg_joints = len(leg_joint_names)
         self._time_s = np.zeros(flush_every)
-        self._scalars = np.zeros((flush_every, len(self._scalar_paths)))
+        self._scalars = np.zeros((len(self._scalar_paths), flush_every))  # one contiguous row per series
         self._n_buffered = 0
+        self._scalar_schema = _scalar_batch_schema(self._scalar_paths)
+        self._unit_list_offsets = pa.array(np.arange(flush_every + 1, dtype=np.int32))
 
         # Link poses and the CoM, every pose_every ticks.
         n_links = len(link_names)
@@ -171,17 +184,23 @@ class RerunRecorder:
         self._link_quaternions_xyzw_in_world = np.zeros((max_pose_rows, n_links, 4), dtype=np.float32)
         self._com_positions_in_world = np.zeros((max_pose_rows, 3), dtype=np.float32)
         self._n_poses = 0
-        self._child_frames = [_frame_id(link) for link in link_names] * max_pose_rows
-        self._parent_frames = [WORLD_FRAME] * (n_links * max_pose_rows)
+        # Frame ids as Arrow strings once (Rerun takes Arrow arrays of the right type without conversion).
+        self._child_frames = pa.array([_frame_id(link) for link in link_names] * max_pose_rows, pa.string())
+        self._parent_frames = pa.array([WORLD_FRAME] * (n_links * max_pose_rows), pa.string())
 
         trail_capacity = int(np.ceil(COM_TRAIL_S * _TRAIL_CAPACITY_TICK_RATE_HZ / pose_every)) + 1
         self._trail_time_s = np.full(trail_capacity, -np.inf)
         self._trail_positions_in_world = np.zeros((trail_capacity, 3), dtype=np.float32)
         self._trail_next = 0
 
-        self._planned = _RaggedRows(flush_every, 3, 8)
-        self._swing = _RaggedRows(flush_every, 3, 32)
-        self._push = _RaggedRows(flush_every, 6, 1)  # origin [m], arrow vector [m]
+        self._planned = _RaggedRows(flush_every, 3, 8)  # ankle ground projections [m]
+        self._swing = _RaggedRows(flush_every, 3, 32)  # arc points [m]
+        self._push = _RaggedRows(flush_every, 6, 1)  # arrow origin [m], arrow vector [m]
+        self._ragged = {
+            "world/footsteps/planned": (self._planned, _planned_footstep_columns),
+            "world/swing": (self._swing, _swing_arc_columns),
+            "world/push": (self._push, _push_arrow_columns),
+        }
 
         self._touchdown_centers = np.zeros((MAX_TOUCHDOWNS, 3), dtype=np.float32)
         self._touchdown_colors = np.zeros((MAX_TOUCHDOWNS, 4), dtype=np.uint8)
@@ -193,8 +212,9 @@ class RerunRecorder:
 
     def log_terrain(self, vertices: np.ndarray, triangles: np.ndarray) -> None:
         """The ground as a static mesh: vertices (V, 3) [m] in world, triangles (T, 3) vertex indices."""
-        vertices = np.asarray(vertices, dtype=np.float32)
-        triangles = np.asarray(triangles, dtype=np.uint32)
+        self._check_open("log_terrain")
+        vertices = np.array(vertices, dtype=np.float32)  # copies: Rerun reads them after this returns
+        triangles = np.array(triangles, dtype=np.uint32)
         self._rec.log(
             "world/terrain",
             rr.Mesh3D(
@@ -208,16 +228,15 @@ class RerunRecorder:
 
     def log(self, sample: TickSample) -> None:
         """Buffer one control tick (no Rerun call except every ``flush_every`` ticks)."""
-        if self._closed:
-            raise RuntimeError("RerunRecorder.log() after close()")
+        self._check_open("log")
         i = self._n_buffered
         self._time_s[i] = sample.time
-        row = self._scalars[i]
-        row[0:2] = sample.com_velocity_in_world[:2]
-        row[2:4] = sample.v_ref
-        row[4 : 4 + self._n_leg_joints] = sample.leg_torques
-        row[-2] = sample.mpc_ms
-        row[-1] = sample.wbc_ms
+        column = self._scalars[:, i]
+        column[0:2] = sample.com_velocity_in_world[:2]
+        column[2:4] = sample.v_ref
+        column[4 : 4 + self._n_leg_joints] = sample.leg_torques
+        column[-2] = sample.mpc_ms
+        column[-1] = sample.wbc_ms
         self._n_buffered += 1
 
         on_pose_tick = self._tick % self._pose_every == 0
@@ -246,6 +265,7 @@ class RerunRecorder:
 
     def touchdown(self, time: float, position_in_world: np.ndarray, side: str) -> None:
         """A foot landed: ``position_in_world`` is the ankle's ground projection [m], side "left"/"right"."""
+        self._check_open("touchdown")
         if side not in SIDE_COLORS:
             raise ValueError(f"touchdown side must be one of {sorted(SIDE_COLORS)}, got {side!r}")
         if self._n_touchdowns == MAX_TOUCHDOWNS:  # keep the newest
@@ -256,12 +276,12 @@ class RerunRecorder:
         self._touchdown_centers[k] = np.asarray(position_in_world) + SOLE_CENTER_FROM_ANKLE_M
         self._touchdown_colors[k] = SIDE_COLORS[side]
         self._n_touchdowns += 1
-        self._rec.set_time(TIMELINE, duration=time)
+        self._rec.set_time(TIMELINE, duration=_nanos(time))
         self._rec.log(
             "world/footsteps/actual",
             rr.Boxes3D(
-                centers=self._touchdown_centers[: k + 1],
-                colors=self._touchdown_colors[: k + 1],
+                centers=self._touchdown_centers[: k + 1].copy(),
+                colors=self._touchdown_colors[: k + 1].copy(),
             ),
         )
         x, y, _ = np.asarray(position_in_world, dtype=float)
@@ -269,9 +289,10 @@ class RerunRecorder:
 
     def event(self, time: float, text: str, level: str = "INFO") -> None:
         """A line in the ``events`` log at sim time ``time`` [s] (push, touchdown, fall, ...)."""
+        self._check_open("event")
         if level not in EVENT_LEVELS:
             raise ValueError(f"event level must be one of {list(EVENT_LEVELS)}, got {level!r}")
-        self._rec.set_time(TIMELINE, duration=time)
+        self._rec.set_time(TIMELINE, duration=_nanos(time))
         self._rec.log("events", rr.TextLog(text, level=level))
 
     def close(self) -> None:
@@ -295,6 +316,10 @@ class RerunRecorder:
 
     # -- internals -------------------------------------------------------------------------------
 
+    def _check_open(self, method: str) -> None:
+        if self._closed:
+            raise RuntimeError(f"RerunRecorder.{method}() after close(): the recording file is complete")
+
     def _log_static(self, link_shapes: Sequence[LinkShape]) -> None:
         log = self._rec.log
         log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -306,65 +331,101 @@ class RerunRecorder:
         sole_half_sizes_m = 0.5 * FOOT_SIZE_M
         planned = rr.Boxes3D.from_fields(half_sizes=sole_half_sizes_m, colors=PLAN_COLOR, fill_mode="solid")
         log("world/footsteps/planned", planned, static=True)
-        log("world/footsteps/actual", rr.Boxes3D.from_fields(half_sizes=sole_half_sizes_m, fill_mode="solid"), static=True)
+        actual = rr.Boxes3D.from_fields(half_sizes=sole_half_sizes_m, fill_mode="solid")  # colors: per side
+        log("world/footsteps/actual", actual, static=True)
         log("world/swing", rr.LineStrips3D.from_fields(radii=0.005, colors=(240, 240, 240, 255)), static=True)
         log("world/push", rr.Arrows3D.from_fields(radii=0.012, colors=(255, 40, 200, 255)), static=True)
         for path in self._scalar_paths:
             log(path, rr.SeriesLines(names=_series_name(path), colors=_series_color(path)), static=True)
 
     def _flush(self) -> None:
-        send = self._rec.send_columns
-        n = self._n_buffered
-        if n:
-            times = [rr.TimeColumn(TIMELINE, duration=self._time_s[:n])]
-            for j, path in enumerate(self._scalar_paths):
-                send(path, indexes=times, columns=rr.Scalars.columns(scalars=self._scalars[:n, j]))
-        m = self._n_poses
-        if m:
-            rows = m * len(self._link_names)
-            send(
-                "world/robot",  # one relation per link frame, on this entity only (a Rerun requirement)
-                indexes=[rr.TimeColumn(TIMELINE, duration=np.repeat(self._pose_time_s[:m], len(self._link_names)))],
-                columns=rr.Transform3D.columns(
-                    translation=self._link_positions_in_world[:m].reshape(rows, 3),
-                    quaternion=self._link_quaternions_xyzw_in_world[:m].reshape(rows, 4),
-                    child_frame=self._child_frames[:rows],
-                    parent_frame=self._parent_frames[:rows],
-                ),
-            )
-            pose_times = [rr.TimeColumn(TIMELINE, duration=self._pose_time_s[:m])]
-            send("world/com", indexes=pose_times, columns=rr.Points3D.columns(positions=self._com_positions_in_world[:m]))
-            self._log_trail(self._pose_time_s[m - 1])
-        self._send_ragged(self._planned, "world/footsteps/planned")
-        self._send_ragged(self._swing, "world/swing")
-        self._send_ragged(self._push, "world/push")
+        # Rerun reads NumPy data zero-copy on its own thread after the send returns, so every array handed
+        # over is a fresh copy (`.copy()`, fancy indexing, arithmetic), never a view of a reused buffer.
+        if self._n_buffered:
+            self._send_scalars(self._n_buffered)
+        if self._n_poses:
+            self._send_poses(self._n_poses)
+        for path, (rows, to_columns) in self._ragged.items():
+            if rows.n_rows:
+                times = [rr.TimeColumn(TIMELINE, duration=_nanos(rows.time_s[: rows.n_rows]))]
+                points = rows.points[: rows.n_points].copy()
+                lengths = rows.lengths[: rows.n_rows].copy()
+                self._rec.send_columns(path, indexes=times, columns=to_columns(points, lengths))
+                rows.clear()
         self._n_buffered = 0
         self._n_poses = 0
 
-    def _log_trail(self, time_s: float) -> None:
-        order = np.roll(np.arange(len(self._trail_time_s)), -self._trail_next)  # oldest first
-        recent = order[self._trail_time_s[order] >= time_s - COM_TRAIL_S]
-        self._rec.set_time(TIMELINE, duration=time_s)
-        self._rec.log("world/com/trail", rr.LineStrips3D.from_fields(strips=[self._trail_positions_in_world[recent]]))
+    def _send_scalars(self, n: int) -> None:
+        """All series in one record batch: Rerun splits it into one chunk per entity, in one call."""
+        offsets = self._unit_list_offsets[: n + 1]
+        arrays = [pa.array(_nanos(self._time_s[:n]))]
+        arrays += [pa.ListArray.from_arrays(offsets, pa.array(series)) for series in self._scalars[:, :n].copy()]
+        batch = pa.RecordBatch.from_arrays(arrays, schema=self._scalar_schema)
+        self._rec.send_chunks(Chunk.from_record_batch(batch))
 
-    def _send_ragged(self, rows: _RaggedRows, path: str) -> None:
-        n = rows.n_rows
-        if n == 0:
-            return
-        times = [rr.TimeColumn(TIMELINE, duration=rows.time_s[:n])]
-        lengths = rows.lengths[:n]
-        points = rows.points[: rows.n_points]
-        if path == "world/footsteps/planned":
-            columns = rr.Boxes3D.columns(centers=points + SOLE_CENTER_FROM_ANKLE_M.astype(np.float32))
-            columns = columns.partition(lengths)
-        elif path == "world/push":
-            columns = rr.Arrows3D.columns(origins=points[:, :3], vectors=points[:, 3:]).partition(lengths)
-        else:
-            ends = np.cumsum(lengths)
-            strips = [points[end - k : end] for k, end in zip(lengths, ends, strict=True) if k]
-            columns = rr.LineStrips3D.columns(strips=strips).partition((lengths > 0).astype(np.int64))
-        self._rec.send_columns(path, indexes=times, columns=columns)
-        rows.clear()
+    def _send_poses(self, m: int) -> None:
+        """Every link frame's pose in one chunk on `world/robot` (a frame's relation may live on one entity only)."""
+        n_links = len(self._link_names)
+        rows = m * n_links
+        self._rec.send_columns(
+            "world/robot",
+            indexes=[rr.TimeColumn(TIMELINE, duration=_nanos(np.repeat(self._pose_time_s[:m], n_links)))],
+            columns=rr.Transform3D.columns(
+                translation=self._link_positions_in_world[:m].reshape(rows, 3).copy(),
+                quaternion=self._link_quaternions_xyzw_in_world[:m].reshape(rows, 4).copy(),
+                child_frame=self._child_frames[:rows],
+                parent_frame=self._parent_frames[:rows],
+            ),
+        )
+        self._rec.send_columns(
+            "world/com",
+            indexes=[rr.TimeColumn(TIMELINE, duration=_nanos(self._pose_time_s[:m]))],
+            columns=rr.Points3D.columns(positions=self._com_positions_in_world[:m].copy()),
+        )
+        # The trail, once per flush: the last COM_TRAIL_S of decimated CoM positions, oldest first.
+        time_s = self._pose_time_s[m - 1]
+        order = np.roll(np.arange(len(self._trail_time_s)), -self._trail_next)
+        strip = self._trail_positions_in_world[order[self._trail_time_s[order] >= time_s - COM_TRAIL_S]]
+        self._rec.set_time(TIMELINE, duration=_nanos(time_s))
+        self._rec.log("world/com/trail", rr.LineStrips3D.from_fields(strips=strip))
+
+
+def _planned_footstep_columns(ankles_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
+    centers = ankles_in_world + SOLE_CENTER_FROM_ANKLE_M.astype(np.float32)
+    return rr.Boxes3D.columns(centers=centers).partition(lengths)
+
+
+def _swing_arc_columns(points_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
+    """One strip per row; a row without an arc has no strip (clears it)."""
+    ends = np.cumsum(lengths)
+    strips = [points_in_world[end - k : end] for k, end in zip(lengths, ends, strict=True) if k]
+    return rr.LineStrips3D.columns(strips=strips).partition((lengths > 0).astype(np.int64))
+
+
+def _push_arrow_columns(origin_and_vector: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
+    origins, vectors = origin_and_vector[:, :3], origin_and_vector[:, 3:]
+    return rr.Arrows3D.columns(origins=origins, vectors=vectors).partition(lengths)
+
+
+def _nanos(time_s: np.ndarray | float) -> np.ndarray | np.timedelta64:
+    """Seconds as rounded timedelta64[ns]; `rr.TimeColumn` truncates float seconds (1.025 s -> ...999 ns)."""
+    return np.round(np.multiply(time_s, 1e9)).astype(np.int64).astype("timedelta64[ns]")
+
+
+def _scalar_batch_schema(paths: Sequence[str]) -> pa.Schema:
+    """Arrow schema of one flush of scalars: the sim_time index and one `Scalars:scalars` column per entity."""
+    descriptor = rr.Scalars.descriptor_scalars()
+    fields = [pa.field(TIMELINE, pa.duration("ns"), metadata={"rerun:kind": "index", "rerun:index_name": TIMELINE})]
+    for path in paths:
+        metadata = {
+            "rerun:kind": "data",
+            "rerun:entity_path": f"/{path}",
+            "rerun:archetype": descriptor.archetype,
+            "rerun:component": descriptor.component,
+            "rerun:component_type": descriptor.component_type,
+        }
+        fields.append(pa.field(f"/{path}:{descriptor.component}", pa.list_(pa.float64()), metadata=metadata))
+    return pa.schema(fields)
 
 
 def _frame_id(link: str) -> str:
@@ -432,11 +493,21 @@ def _vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return np.where(length > 0, normals / np.maximum(length, 1e-12), np.array([0.0, 0.0, 1.0], np.float32))
 
 
-def _default_blueprint() -> rrb.Blueprint:
+def _default_blueprint(tracked_link: str) -> rrb.Blueprint:
     """The 3D world beside a column of plots: CoM velocity vs v_ref, leg torques, timing, events."""
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="world", origin="/world", contents="/world/**"),
+            rrb.Spatial3DView(
+                name="world",
+                origin="/world",
+                contents="/world/**",
+                # Follow the robot from behind-left: it walks tens of metres along +x.
+                eye_controls=rrb.EyeControls3D(
+                    position=(-2.5, 3.0, 1.8),
+                    look_target=(0.0, 0.0, 0.7),
+                    tracking_entity=f"/world/robot/{tracked_link}",
+                ),
+            ),
             rrb.Vertical(
                 rrb.TimeSeriesView(
                     name="CoM velocity vs v_ref [m/s]",

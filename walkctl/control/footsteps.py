@@ -1,0 +1,158 @@
+"""The footstep MPC (Sec. III-B, Eq. 10-11), solved with OSQP every control tick.
+
+Decision variables: the next N footsteps P[1..N] (sole centres, x and y). With the CoM state
+q[0] now, the stance foot P[0] for the remaining time t_r of this step, and T per step after:
+    q[1] = A0 q[0] + B0 P[0],   q[i+1] = A q[i] + B P[i]   (Eq. 10)
+Cost:   w_v sum_i || (c[i+1] - c[i]) / T - v_ref ||^2     (average CoM velocity of each step)
+      + w_p sum_i || P[i] - P_des[i] ||^2                   (Eq. 11)
+      + w_e || cdot[N+1] - v_ref ||^2                       (end-of-horizon velocity, small)
+    P_des[i] = P[0] + i T v_ref + (i mod 2) [0, d k],  k = +1 in right support, -1 in left.
+Constraints a real robot needs: each step within kinematic reach of the previous foot, and
+the feet never crossing (the lateral gap keeps its sign and stays >= min_width).
+
+The predicted states depend on P[1..N] through A and B only, so the Hessian is constant: per
+tick only the linear term and the bounds change (OSQP update of q, l, u, warm-started).
+
+Note on Eq. 11: the paper writes 2iT v_ref; with one footstep per single-support period T the
+i-th step lies i T v_ref ahead, which is what is used here (see docs/controller.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from walkctl.control.lipm import transition
+
+
+@dataclass(frozen=True)
+class FootstepLimits:
+    """Reach of one step relative to the previous footstep (sole centres) [m]."""
+
+    forward: float = 0.45
+    backward: float = 0.30
+    min_width: float = 0.15  # lateral gap between the feet: never crossing, no foot overlap
+    max_width: float = 0.50
+
+
+@dataclass(frozen=True)
+class FootstepWeights:
+    velocity: float = 1.0
+    placement: float = 0.1
+    end_velocity: float = 0.0
+
+
+@dataclass
+class FootstepPlan:
+    footsteps: np.ndarray  # (N, 2) P[1..N] in the world [m]
+    predicted_com: np.ndarray  # (N + 1, 2) c[1..N+1]
+    solved: bool
+
+
+class FootstepMPC:
+    """Sparse formulation (footsteps and predicted states are all variables, linked by Eq. 10
+    as equalities): the LIPM's exponential growth makes the condensed Hessian ill-conditioned
+    (entries ~ e^{2NT/tau}), which first-order solvers such as OSQP handle poorly.
+
+    Per axis: z = [p_1..p_N, c_1..c_{N+1}, cdot_1..cdot_{N+1}]; the two axes are stacked.
+    """
+
+    def __init__(self, horizon: int, step_period: float, com_height: float, foot_separation: float,
+                 limits: FootstepLimits = FootstepLimits(), weights: FootstepWeights = FootstepWeights()) -> None:
+        self.N, self.T, self.z0, self.d = horizon, step_period, com_height, foot_separation
+        self.limits, self.weights = limits, weights
+        N = horizon
+        A, B = transition(step_period, com_height)
+        n = N + 2 * (N + 1)  # per axis
+        self._n_axis = n
+        self._p = np.arange(N)  # indices of p_i in one axis block
+        self._c = N + np.arange(N + 1)  # c_1..c_{N+1}
+        self._cd = 2 * N + 1 + np.arange(N + 1)
+        # cost (one axis): w_v sum ((c_{i+1} - c_i)/T - v)^2 + w_p sum (p_i - pdes_i)^2 + w_e (cd_{N+1} - v)^2
+        V = np.zeros((N, n))
+        for i in range(N):
+            V[i, self._c[i + 1]], V[i, self._c[i]] = 1.0 / step_period, -1.0 / step_period
+        self._V = V
+        Pp = np.zeros((N, n))
+        Pp[np.arange(N), self._p] = 1.0
+        E = np.zeros((1, n))
+        E[0, self._cd[N]] = 1.0
+        w = weights
+        H_axis = 2 * (w.velocity * V.T @ V + w.placement * Pp.T @ Pp + w.end_velocity * E.T @ E)
+        H_axis += 1e-9 * np.eye(n)
+        # constraints (one axis): s_1 = given (2 rows); s_{i+1} - A s_i - B p_i = 0 (2N rows);
+        # reach p_i - p_{i-1} in [lo, hi] (N rows; p_0 is the stance foot, moved into the bounds)
+        rows = 2 + 2 * N + N
+        C = np.zeros((rows, n))
+        C[0, self._c[0]] = 1.0
+        C[1, self._cd[0]] = 1.0
+        for i in range(N):
+            r = 2 + 2 * i
+            C[r:r + 2, [self._c[i + 1], self._cd[i + 1]]] = np.eye(2)
+            C[r:r + 2, [self._c[i], self._cd[i]]] -= A
+            C[r:r + 2, self._p[i]] -= B
+        for i in range(N):
+            C[2 + 2 * N + i, self._p[i]] = 1.0
+            if i > 0:
+                C[2 + 2 * N + i, self._p[i - 1]] = -1.0
+        self._rows_axis = rows
+        self._H = sp.block_diag([H_axis, H_axis], format="csc")
+        self._C = sp.block_diag([C, C], format="csc")
+        self._solver: osqp.OSQP | None = None
+        self._last: np.ndarray | None = None
+
+    def plan(self, com_position: np.ndarray, com_velocity: np.ndarray, stance: np.ndarray, remaining: float,
+             stance_is_left: bool, v_ref: np.ndarray) -> FootstepPlan:
+        """Footsteps P[1..N] for the CoM state now (x, y and their rates, world), the stance
+        sole centre P[0] and the time left in this step [s]."""
+        N, T, w, n, m = self.N, self.T, self.weights, self._n_axis, self._rows_axis
+        A0, B0 = transition(max(remaining, 0.0), self.z0)
+        k = -1.0 if stance_is_left else 1.0  # the next foot lands to the right of a left stance
+        i = np.arange(1, N + 1)
+        side = k * np.where(i % 2 == 1, 1.0, -1.0)  # +1: step i lands left of the previous foot
+        lim = self.limits
+        q = np.zeros(2 * n)
+        lower = np.zeros(2 * m)
+        upper = np.zeros(2 * m)
+        for axis in range(2):
+            s1 = A0 @ np.array([com_position[axis], com_velocity[axis]]) + B0 * stance[axis]  # Eq. 10, first row
+            p_des = stance[axis] + i * T * v_ref[axis]  # Eq. 11 (see the module note on 2iT)
+            if axis == 1:
+                p_des = p_des + (i % 2) * self.d * k
+                lo = np.where(side > 0, lim.min_width, -lim.max_width)
+                hi = np.where(side > 0, lim.max_width, -lim.min_width)
+            else:
+                lo, hi = np.full(N, -lim.backward), np.full(N, lim.forward)
+            qa = q[axis * n:(axis + 1) * n]
+            qa += -2 * w.velocity * v_ref[axis] * self._V.sum(axis=0)
+            qa[self._p] += -2 * w.placement * p_des
+            qa[self._cd[N]] += -2 * w.end_velocity * v_ref[axis]
+            la, ua = lower[axis * m:(axis + 1) * m], upper[axis * m:(axis + 1) * m]
+            la[:2] = ua[:2] = s1
+            la[2 + 2 * N:], ua[2 + 2 * N:] = lo, hi
+            la[2 + 2 * N] += stance[axis]
+            ua[2 + 2 * N] += stance[axis]
+        if self._solver is None:
+            self._solver = osqp.OSQP()
+            self._solver.setup(self._H, q, self._C, lower, upper, verbose=False, eps_abs=1e-5, eps_rel=1e-5,
+                               polishing=False, warm_starting=True, max_iter=400)
+        else:
+            self._solver.update(q=q, l=lower, u=upper)
+        result = self._solver.solve(raise_error=False)
+        solved = result.info.status_val in (1, 2)
+        usable = result.x is not None and np.all(np.isfinite(result.x)) and result.info.status_val in (1, 2, 7)
+        if usable:  # an unconverged ADMM iterate (max_iter) is still a better plan than a stale one
+            z = result.x
+            self._last = z.copy()
+        elif self._last is not None:
+            z = self._last
+        else:
+            z = np.zeros(2 * n)
+            z[self._p] = stance[0] + i * T * v_ref[0]
+            z[n + self._p] = stance[1] + (i % 2) * self.d * k
+        steps = np.stack([z[self._p], z[n + self._p]], axis=1)
+        com = np.stack([z[self._c], z[n + self._c]], axis=1)
+        return FootstepPlan(steps, com, solved)
