@@ -84,16 +84,13 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
     from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
     from walkctl.sim.world import World
 
-    if exp.controller.mode == "walk":
-        raise WalkctlError("controller.mode: walk is not implemented yet (the walking controller is issue 4); "
-                           "use mode: stand")
     model = RobotModel()
     nominal_q = model.standing_configuration()
     world = World(world_spec(exp, model, gui=gui), model.joint_names)
     recorder = None
     try:
         world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
-        controller = build_controller(model, exp.controller, exp.world.friction)
+        controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
         sampler = None
         if recording is not None:
             from walkctl.record.rerun import RerunRecorder
@@ -146,6 +143,7 @@ class _Sampler:
 
         if self._poses is None or self.count % 10 == 0:
             self._poses = world.link_poses()
+            self._arc = out.swing_arc.points() if out.swing_arc is not None else None
         self.count += 1
         q, v = state_from_observation(obs)
         pin = self._pin
@@ -155,7 +153,7 @@ class _Sampler:
             time=world.time, link_positions_in_world=self._poses[0], link_quaternions_xyzw_in_world=self._poses[1],
             com_position_in_world=self.model.data.com[0].copy(), com_velocity_in_world=self.model.data.vcom[0].copy(),
             v_ref=out.v_ref, leg_torques=out.torques[leg_index], mpc_ms=out.mpc_ms, wbc_ms=out.wbc_ms,
-            planned_footsteps_in_world=out.planned_footsteps_in_world, swing_arc_in_world=out.swing_arc_in_world,
+            planned_footsteps_in_world=out.planned_footsteps_in_world, swing_arc_in_world=self._arc,
             push=pushes[0] if pushes else None)
 
 

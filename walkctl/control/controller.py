@@ -41,7 +41,7 @@ class ControlOutput:
     qp_failed: bool = False
     v_ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
     planned_footsteps_in_world: np.ndarray | None = None
-    swing_arc_in_world: np.ndarray | None = None
+    swing_arc: object | None = None  # a SwingArc (points computed only when recorded)
     touchdown: tuple[str, np.ndarray] | None = None  # (side, sole position) when a foot lands this tick
 
 
@@ -83,7 +83,7 @@ class StandPlaceholder:
         return ControlOutput(torques=tau, wbc_ms=ms)
 
 
-def build_controller(model: RobotModel, config: ControllerConfig, friction: float):
+def build_controller(model: RobotModel, config: ControllerConfig, friction: float, timestep: float = 0.001):
     """The controller for ``config.mode``: ``stand`` (double-support balance) or ``walk``."""
     from walkctl.control.stand import StandController
     from walkctl.control.wbc.controller import WholeBodyController
@@ -91,4 +91,6 @@ def build_controller(model: RobotModel, config: ControllerConfig, friction: floa
     wbc = WholeBodyController(model, friction)
     if config.mode == "stand":
         return StandController(model, wbc)
-    raise NotImplementedError("controller.mode: walk")
+    from walkctl.control.walk import WalkController
+
+    return WalkController(model, wbc, config, timestep)

@@ -41,3 +41,43 @@ def yaw_rotation(rotation: np.ndarray) -> np.ndarray:
     yaw = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class SpeedRegulator:
+    """The PD on the average velocity above the MPC (Sec. III-B): it corrects biased errors by
+    offsetting the v_ref the MPC tracks. Updated once per step from the CoM displacement over
+    that step; with ``position_feedback`` (Fig. 6) also a P term on x(t) = x_0 + v_ref t.
+    """
+
+    v_ref: np.ndarray  # commanded average velocity [m/s]
+    kp: float = 0.3
+    kd: float = 0.05
+    position_gain: float = 0.3  # [1/s]
+    position_feedback: bool = False
+    limit: float = 0.3  # largest offset from v_ref [m/s]
+
+    def __post_init__(self) -> None:
+        self.v_ref = np.asarray(self.v_ref, float)
+        self._previous_error = np.zeros(2)
+        self._offset = np.zeros(2)
+        self._start: tuple[float, np.ndarray] | None = None
+
+    def reset(self, time: float, position_com_xy: np.ndarray) -> None:
+        self._start = (time, np.asarray(position_com_xy, float).copy())
+
+    def update(self, time: float, position_com_xy: np.ndarray, measured_average_velocity: np.ndarray,
+               step_period: float) -> None:
+        error = self.v_ref - measured_average_velocity
+        offset = self.kp * error + self.kd * (error - self._previous_error) / step_period
+        self._previous_error = error
+        if self.position_feedback and self._start is not None:
+            t0, x0 = self._start
+            target = x0 + self.v_ref * (time - t0)
+            offset = offset + self.position_gain * (target - position_com_xy)
+        self._offset = np.clip(offset, -self.limit, self.limit)
+
+    @property
+    def command(self) -> np.ndarray:
+        """The v_ref the MPC sees."""
+        return self.v_ref + self._offset

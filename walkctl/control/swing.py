@@ -1,0 +1,50 @@
+"""Swing-foot arcs (Sec. III-B): a sinusoidal arc in height and a smooth transition in the
+plane from the previous footstep to the current target P[1], at rest at both ends.
+
+    s = t / T in [0, 1]
+    xy(s) = xy_0 + (P1 - xy_0) sigma(s),  sigma = 10 s^3 - 15 s^4 + 6 s^5  (zero rate and
+            acceleration at both ends: the paper's "soft transitions")
+    z(s)  = z_0 + (z_1 - z_0) sigma(s) + h sin^2(pi s)                    (zero rate at both ends)
+
+Re-targeting is smooth: the target P1 enters only through (P1 - xy_0) sigma(s), so a moving
+target moves the reference continuously, and not at all at s = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _sigma(s: float) -> tuple[float, float, float]:
+    """Minimum-jerk step and its first two derivatives in s."""
+    return (10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4, 60 * s - 180 * s**2 + 120 * s**3)
+
+
+@dataclass
+class SwingArc:
+    start_in_world: np.ndarray  # (3,) sole centre at lift-off [m]
+    target_in_world: np.ndarray  # (3,) sole centre at touchdown [m] (moves as the MPC re-plans)
+    duration: float  # [s]
+    height: float  # apex clearance [m]
+
+    def reference(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(position, velocity, acceleration) of the sole centre at ``time`` since lift-off."""
+        T = self.duration
+        s = min(max(time / T, 0.0), 1.0)
+        sig, dsig, ddsig = _sigma(s)
+        delta = self.target_in_world - self.start_in_world
+        position = self.start_in_world + delta * sig
+        velocity = delta * dsig / T
+        acceleration = delta * ddsig / T**2
+        bump = math.sin(math.pi * s)
+        position[2] += self.height * bump**2
+        velocity[2] += self.height * math.pi * math.sin(2 * math.pi * s) / T
+        acceleration[2] += self.height * 2 * math.pi**2 * math.cos(2 * math.pi * s) / T**2
+        return position, velocity, acceleration
+
+    def points(self, count: int = 24) -> np.ndarray:
+        """The whole arc for display (count, 3)."""
+        return np.array([self.reference(t)[0] for t in np.linspace(0.0, self.duration, count)])

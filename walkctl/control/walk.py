@@ -1,0 +1,174 @@
+"""``controller.mode: walk``: the paper's high level (Sec. III) over the whole-body QP.
+
+Every tick: the state machine gives the support; the footstep MPC re-plans P[1..N] from the
+measured CoM state; the swing foot follows an arc to P[1]; the CoM's horizontal acceleration
+is the LIPM's about the stance foot (Eq. 5) and its height a PD; the torso and feet are held
+upright by PDs. The whole-body QP turns these into torques.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from walkctl.config import ControllerConfig
+from walkctl.control.controller import ControlOutput
+from walkctl.control.footsteps import FootstepMPC
+from walkctl.control.gait import Gait, Mode, other
+from walkctl.control.lipm import acceleration as lipm_acceleration
+from walkctl.control.regulators import PDGains, SpeedRegulator, orientation_pd, position_pd, yaw_rotation
+from walkctl.control.swing import SwingArc
+from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
+from walkctl.robot.model import SIDES, RobotModel, RobotState, state_from_observation
+from walkctl.robot.state import Observation
+
+
+@dataclass(frozen=True)
+class WalkGains:
+    com_height: PDGains = PDGains.critical(100.0)
+    com_double_support: PDGains = PDGains.critical(60.0)  # standing and weight shift
+    torso: PDGains = PDGains.critical(100.0)
+    swing_position: PDGains = PDGains.critical(900.0)
+    swing_orientation: PDGains = PDGains.critical(400.0)
+    swing_height: float = 0.07  # apex clearance [m]
+    v_ref_rate: float = 0.25  # [m/s^2] how fast the commanded velocity ramps up from rest
+    landing_depth: float = 0.005  # the arc ends this far below the stance sole's height [m]
+
+
+@dataclass
+class _Step:
+    index: int
+    stance: str
+    stance_sole_in_world: np.ndarray
+    arc: SwingArc
+    com_at_start: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    start_time: float = 0.0
+
+
+class WalkController:
+    def __init__(self, model: RobotModel, wbc: WholeBodyController, config: ControllerConfig, timestep: float,
+                 gains: WalkGains = WalkGains()) -> None:
+        self.model, self.wbc, self.config, self.dt, self.gains = model, wbc, config, timestep, gains
+        self.gait = Gait(config.step_period)
+        self.mpc = FootstepMPC(config.horizon, config.step_period, config.com_height, config.foot_separation)
+        self.speed = SpeedRegulator(np.array(config.v_ref), position_feedback=config.position_feedback)
+        self.ticks = 0
+        self._step: _Step | None = None
+        self._stand_com: np.ndarray | None = None
+        self._heading = np.eye(3)
+        self._plan = None
+        self._ground_z = 0.0
+        self._v_command = np.zeros(2)
+
+    # --- helpers ------------------------------------------------------------------------------
+
+    def _sole(self, state: RobotState, side: str) -> np.ndarray:
+        return state.transform_sole_to_world[side].translation.copy()
+
+    def _upright_torso(self, state: RobotState) -> np.ndarray:
+        return orientation_pd(self.gains.torso, state.rotation_base_to_world, state.angular_velocity_base_in_world,
+                              self._heading)
+
+    def _double_support(self, state: RobotState, com_target_xy: np.ndarray) -> WbcRequest:
+        target = np.array([*com_target_xy, self._ground_z + self.config.com_height])
+        com = position_pd(self.gains.com_double_support, state.position_com_in_world, state.velocity_com_in_world,
+                          target)
+        return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
+
+    def _apex_target(self, state: RobotState) -> np.ndarray:
+        """Where the CoM is at rest mid-step in the periodic gait of width d: (d/2)/cosh(T/2tau)
+        inside the stance foot (Eq. 6 with a symmetric orbit)."""
+        first = self._sole(state, self.gait.first_stance)[:2]
+        inward = 1.0 if self.gait.first_stance == "right" else -1.0
+        tau = np.sqrt(self.config.com_height / 9.81)
+        apex = self.config.foot_separation / 2 / np.cosh(self.config.step_period / (2 * tau))
+        return np.array([self._stand_com[0], first[1] + inward * apex])
+
+    def _begin_step(self, state: RobotState, index: int, stance: str, now: float) -> _Step:
+        swing = other(stance)
+        stance_sole = self._sole(state, stance)
+        self._ground_z = float(stance_sole[2])
+        start = self._sole(state, swing)
+        target = start.copy()
+        duration = self.gait.step_duration(index)
+        arc = SwingArc(start, target, duration, self.gains.swing_height)
+        return _Step(index, stance, stance_sole, arc, state.position_com_in_world[:2].copy(), now)
+
+    # --- the tick -------------------------------------------------------------------------------
+
+    def compute(self, obs: Observation) -> ControlOutput:
+        start = time.perf_counter()
+        now = self.ticks * self.dt
+        self.ticks += 1
+        q, v = state_from_observation(obs)
+        state = self.model.update(q, v)
+        phase = self.gait.phase(now)
+        touchdown = None
+        mpc_ms = 0.0
+        planned = None
+        if phase.mode is not Mode.WALK:
+            if self._stand_com is None:
+                soles = [self._sole(state, s) for s in SIDES]
+                self._stand_com = (soles[0][:2] + soles[1][:2]) / 2
+                self._ground_z = float((soles[0][2] + soles[1][2]) / 2)
+                self._heading = yaw_rotation(state.rotation_base_to_world)
+            target = self._stand_com
+            if phase.mode is Mode.SHIFT:  # to the LIPM apex over the first stance foot
+                s = min(phase.time_in_mode / self.gait.shift, 1.0)
+                blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+                target = self._stand_com + (self._apex_target(state) - self._stand_com) * blend
+            request = self._double_support(state, target)
+        else:
+            if self._step is None or self._step.index != phase.step:
+                if self._step is not None:  # the swing foot lands now: a touchdown
+                    landed = other(self._step.stance)
+                    touchdown = (landed, self._sole(state, landed))
+                    elapsed = now - self._step.start_time
+                    measured = (state.position_com_in_world[:2] - self._step.com_at_start) / max(elapsed, 1e-6)
+                    self.speed.update(now, state.position_com_in_world[:2], measured, self.config.step_period)
+                else:
+                    self.speed.reset(now, state.position_com_in_world[:2])
+                self._step = self._begin_step(state, phase.step, phase.stance, now)
+            step = self._step
+            t_mpc = time.perf_counter()
+            ramp = min(1.0, self.gains.v_ref_rate * (now - self.gait.walk_start)
+                       / max(float(np.max(np.abs(self.config.v_ref))), 1e-6))
+            self._v_command = self.speed.command * ramp
+            plan = self.mpc.plan(state.position_com_in_world[:2], state.velocity_com_in_world[:2],
+                                 step.stance_sole_in_world[:2], phase.remaining, step.stance == "left",
+                                 self._v_command)
+            mpc_ms = (time.perf_counter() - t_mpc) * 1e3
+            self._plan = plan
+            step.arc.target_in_world[:2] = plan.footsteps[0]
+            step.arc.target_in_world[2] = step.stance_sole_in_world[2] - self.gains.landing_depth
+            planned = np.column_stack([plan.footsteps, np.full(len(plan.footsteps), step.stance_sole_in_world[2])])
+            request = self._single_support(state, step, phase.time_in_mode)
+        result = self.wbc.solve(state, request)
+        total_ms = (time.perf_counter() - start) * 1e3
+        return ControlOutput(torques=result.torques, mpc_ms=mpc_ms, wbc_ms=total_ms - mpc_ms,
+                             qp_failed=not result.solved, v_ref=self._v_command.copy(),
+                             planned_footsteps_in_world=planned,
+                             swing_arc=self._step.arc if self._step is not None else None, touchdown=touchdown)
+
+    def _single_support(self, state: RobotState, step: _Step, time_in_step: float) -> WbcRequest:
+        g, cfg = self.gains, self.config
+        swing = other(step.stance)
+        # Eq. 5 about the stance foot in the plane; the height by PD to z0 above the stance sole
+        com_xy = lipm_acceleration(state.position_com_in_world[:2], step.stance_sole_in_world[:2], cfg.com_height)
+        z_target = step.stance_sole_in_world[2] + cfg.com_height
+        com_z = position_pd(g.com_height, state.position_com_in_world[2:], state.velocity_com_in_world[2:],
+                            np.array([z_target]))
+        com = np.array([com_xy[0], com_xy[1], com_z[0]])
+        # swing foot: arc reference + PD, expressed in the sole frame for the QP
+        position, velocity, feedforward = step.arc.reference(time_in_step)
+        transform = state.transform_sole_to_world[swing]
+        rotation = transform.rotation
+        twist_local = state.velocity_sole_local[swing]
+        velocity_world = rotation @ twist_local[:3]
+        omega_world = rotation @ twist_local[3:]
+        linear = position_pd(g.swing_position, transform.translation, velocity_world, position, velocity, feedforward)
+        angular = orientation_pd(g.swing_orientation, rotation, omega_world, self._heading)
+        swing_acc = np.concatenate([rotation.T @ linear, rotation.T @ angular])
+        return WbcRequest({step.stance: True, swing: False}, com, self._upright_torso(state), {swing: swing_acc})
