@@ -84,9 +84,25 @@ def test_fallback_on_solver_failure_is_the_last_good_torque_decayed(model: Robot
     good = wbc.solve(state, _request("double", np.random.default_rng(0)))
     assert good.solved
     wbc.workspace._solver.update_settings(max_iter=1)
-    failed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(1)))
+    relaxed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(1)))
+    assert not relaxed.solved and np.any(relaxed.torques != good.torques * wbc.fallback_decay)  # re-solved
+    wbc.relaxed_workspace._solver.update_settings(max_iter=1)
+    failed = wbc.solve(_state(model, 6), _request("right", np.random.default_rng(4)))
     assert not failed.solved
-    np.testing.assert_allclose(failed.torques, good.torques * wbc.fallback_decay)
+    np.testing.assert_allclose(failed.torques, relaxed.torques * wbc.fallback_decay)
+
+
+def test_relaxed_resolve_obeys_the_floating_base_dynamics(model: RobotModel) -> None:
+    """When the exact QP is infeasible the relaxed one still returns physics-consistent
+    torques: the unactuated rows of Eq. 2 hold, wrenches stay in their cones."""
+    state = _state(model, 4)
+    wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
+    request = _request("left", np.random.default_rng(2))
+    objective, constraint = wbc.build(state, request, relaxed=True)
+    wbc.solve(state, request)  # sets up the workspaces
+    x = wbc.relaxed_workspace.solve(objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
+    assert x is not None
+    assert np.all(constraint.G @ x >= constraint.lower - 1e-6) and np.all(constraint.G @ x <= constraint.upper + 1e-6)
 
 
 def test_fixed_pattern_covers_every_state(model: RobotModel) -> None:

@@ -105,9 +105,10 @@ class FootstepMPC:
         self._last: np.ndarray | None = None
 
     def plan(self, com_position: np.ndarray, com_velocity: np.ndarray, stance: np.ndarray, remaining: float,
-             stance_is_left: bool, v_ref: np.ndarray) -> FootstepPlan:
+             stance_is_left: bool, v_ref: np.ndarray, fixed_next: np.ndarray | None = None) -> FootstepPlan:
         """Footsteps P[1..N] for the CoM state now (x, y and their rates, world), the stance
-        sole centre P[0] and the time left in this step [s]."""
+        sole centre P[0] and the time left in this step [s]. ``fixed_next`` pins P[1] (the swing
+        foot is about to land there) while P[2..N] are still re-planned."""
         N, T, w, n, m = self.N, self.T, self.weights, self._n_axis, self._rows_axis
         A0, B0 = transition(max(remaining, 0.0), self.z0)
         k = -1.0 if stance_is_left else 1.0  # the next foot lands to the right of a left stance
@@ -135,6 +136,8 @@ class FootstepMPC:
             la[2 + 2 * N:], ua[2 + 2 * N:] = lo, hi
             la[2 + 2 * N] += stance[axis]
             ua[2 + 2 * N] += stance[axis]
+            if fixed_next is not None:
+                la[2 + 2 * N] = ua[2 + 2 * N] = fixed_next[axis]
         if self._solver is None:
             self._solver = osqp.OSQP()
             self._solver.setup(self._H, q, self._C, lower, upper, verbose=False, eps_abs=1e-5, eps_rel=1e-5,

@@ -34,6 +34,7 @@ class WalkGains:
     swing_orientation: PDGains = PDGains.critical(400.0)
     swing_height: float = 0.07  # apex clearance [m]
     v_ref_rate: float = 0.25  # [m/s^2] how fast the commanded velocity ramps up from rest
+    freeze_before_touchdown: float = 0.1  # [s] P[1] stops moving this long before touchdown
     landing_depth: float = 0.005  # the arc ends this far below the stance sole's height [m]
 
 
@@ -136,9 +137,12 @@ class WalkController:
             ramp = min(1.0, self.gains.v_ref_rate * (now - self.gait.walk_start)
                        / max(float(np.max(np.abs(self.config.v_ref))), 1e-6))
             self._v_command = self.speed.command * ramp
+            # near touchdown the swing foot cannot follow a moving target: pin P[1] and keep
+            # re-planning the steps after it
+            frozen = step.arc.target_in_world[:2] if phase.remaining < self.gains.freeze_before_touchdown else None
             plan = self.mpc.plan(state.position_com_in_world[:2], state.velocity_com_in_world[:2],
                                  step.stance_sole_in_world[:2], phase.remaining, step.stance == "left",
-                                 self._v_command)
+                                 self._v_command, fixed_next=frozen)
             mpc_ms = (time.perf_counter() - t_mpc) * 1e3
             self._plan = plan
             step.arc.target_in_world[:2] = plan.footsteps[0]

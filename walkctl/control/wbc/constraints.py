@@ -86,6 +86,25 @@ def contact_wrench(layout: Layout, side: str, cone: np.ndarray, in_contact: bool
     return Constraint(G, lower, upper)
 
 
+def joint_position_limits(state: RobotState, layout: Layout, leg_v: np.ndarray, leg_q: np.ndarray,
+                          lower: np.ndarray, upper: np.ndarray, horizon: float, max_acceleration: float,
+                          ) -> Constraint:
+    """Leg joint accelerations that keep q within [lower, upper] over ``horizon``:
+    q + v h + qdd h^2 / 2 in [lower, upper], the bounds clipped to +-max_acceleration and
+    always containing the braking acceleration -v/h (so the rows never conflict with each
+    other). Identity rows on the leg accelerations."""
+    G = np.zeros((len(leg_v), layout.n))
+    G[np.arange(len(leg_v)), 6 + np.arange(len(leg_v))] = 1.0
+    q, v = state.q[leg_q], state.v[leg_v]
+    h = horizon
+    lo = 2.0 * (lower - q - v * h) / h**2
+    hi = 2.0 * (upper - q - v * h) / h**2
+    brake = -v / h
+    lo = np.clip(np.minimum(lo, brake), -max_acceleration, max_acceleration)
+    hi = np.clip(np.maximum(hi, brake), -max_acceleration, max_acceleration)
+    return Constraint(G, np.minimum(lo, hi), np.maximum(lo, hi))
+
+
 def stack(constraints: list[Constraint]) -> Constraint:
     return Constraint(np.vstack([c.G for c in constraints]), np.concatenate([c.lower for c in constraints]),
                       np.concatenate([c.upper for c in constraints]))

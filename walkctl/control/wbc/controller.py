@@ -13,7 +13,7 @@ from walkctl.control.wbc import constraints as cons
 from walkctl.control.wbc import tasks
 from walkctl.control.wbc.layout import Layout
 from walkctl.control.wbc.qp import QPSettings, QPWorkspace
-from walkctl.robot.model import SIDES, RobotModel, RobotState
+from walkctl.robot.model import LEG_JOINT_NAMES, SIDES, RobotModel, RobotState
 
 GRAVITY = 9.81
 
@@ -29,6 +29,7 @@ class WbcWeights:
     force_distribution: float = 1e-5  # per N^2, scaled per foot by the CoM's distance to it
     wrench_regularization: float = 1e-7
     acceleration_regularization: float = 1e-3
+    relaxed_contact: float = 1e4  # the stance feet's no-acceleration as a task, in the relaxed re-solve
 
 
 @dataclass
@@ -65,7 +66,8 @@ def regulate_com_acceleration(acceleration: np.ndarray, friction: float) -> np.n
 
 class WholeBodyController:
     def __init__(self, model: RobotModel, friction: float, weights: WbcWeights = WbcWeights(),
-                 settings: QPSettings = QPSettings(), fallback_decay: float = 0.95) -> None:
+                 settings: QPSettings = QPSettings(), fallback_decay: float = 0.95,
+                 min_knee_flexion: float = 0.2) -> None:
         self.model = model
         self.layout = Layout.for_model(model)
         self.friction = friction
@@ -73,17 +75,33 @@ class WholeBodyController:
         self.cone = cons.contact_wrench_matrix(friction)
         self.max_normal_force = 4.0 * model.total_mass * GRAVITY
         self.leg_effort = model.effort_limit[model.leg_v_indices - 6]
+        # joint range kept by the QP: the URDF's, with a margin, and the knee kept bent enough to
+        # stay away from the stretched-leg singularity
+        margin = 0.05
+        joints = [model.joints[n] for n in LEG_JOINT_NAMES]
+        self.leg_lower = np.array([j.lower + margin for j in joints])
+        self.leg_upper = np.array([j.upper - margin for j in joints])
+        knees = [i for i, n in enumerate(LEG_JOINT_NAMES) if n.endswith("_kny")]
+        self.leg_lower[knees] = np.maximum(self.leg_lower[knees], min_knee_flexion)
+        self.limit_horizon = 0.05  # [s]
+        self.limit_acceleration = 400.0  # [rad/s^2]
         self.fallback_decay = fallback_decay
         self._reg_qdd = tasks.weighted(tasks.acceleration_regularization(self.layout),
                                        weights.acceleration_regularization)
         self._last_good: np.ndarray | None = None
         self._failures_in_a_row = 0
         self.workspace: QPWorkspace | None = None
+        self.relaxed_workspace: QPWorkspace | None = None
         self._settings = settings
 
     # --- build (inspectable) ----------------------------------------------------------------
 
-    def build(self, state: RobotState, request: WbcRequest) -> tuple[tasks.Objective, cons.Constraint]:
+    def build(self, state: RobotState, request: WbcRequest, relaxed: bool = False,
+              ) -> tuple[tasks.Objective, cons.Constraint]:
+        """The QP for this tick. ``relaxed``: the stance feet's no-acceleration (Eq. 3) becomes a
+        heavily weighted task instead of an equality; the QP is then always feasible (zero
+        wrenches and any admissible torques satisfy it), at the price of a foot that may slip or
+        tilt. Used only when the exact problem has no solution."""
         L, w = self.layout, self.weights
         com = regulate_com_acceleration(request.acceleration_com_in_world, self.friction)
         terms = [tasks.weighted(tasks.com_acceleration(state, L, com), w.com),
@@ -101,17 +119,23 @@ class WholeBodyController:
                 target = request.acceleration_sole_local.get(side)
                 if target is not None:
                     terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, target), w.swing_foot))
+        if relaxed:
+            for side in SIDES:
+                if request.in_contact[side]:
+                    terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, np.zeros(6)), w.relaxed_contact))
         H = sum(t.H for t in terms)
         c = sum(t.c for t in terms)
         constraint = cons.stack([
             cons.floating_base_dynamics(state, L),
-            *[cons.contact_acceleration(state, L, s, request.in_contact[s]) for s in SIDES],
+            *[cons.contact_acceleration(state, L, s, request.in_contact[s] and not relaxed) for s in SIDES],
             *[cons.contact_wrench(L, s, self.cone, request.in_contact[s], self.max_normal_force) for s in SIDES],
             cons.joint_torque_limits(state, L, self.model.leg_v_indices, self.leg_effort),
+            cons.joint_position_limits(state, L, self.model.leg_v_indices, self.model.leg_v_indices + 1,
+                                       self.leg_lower, self.leg_upper, self.limit_horizon, self.limit_acceleration),
         ])
         return tasks.Objective(H, c), constraint
 
-    def _pattern(self, state: RobotState) -> QPWorkspace:
+    def _pattern(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """Fixed sparsity: every entry that is nonzero in some state and support (structural
         zeros, e.g. the left foot's Jacobian on the right leg, stay out)."""
         rng = np.random.default_rng(0)
@@ -126,15 +150,23 @@ class WholeBodyController:
                 obj, con = self.build(probe, WbcRequest({"left": left, "right": right}, np.ones(3), np.ones(3), swing))
                 p_mask |= obj.H != 0
                 a_mask = con.G != 0 if a_mask is None else a_mask | (con.G != 0)
-        return QPWorkspace(p_mask, a_mask, self._settings)
+        return p_mask, a_mask
 
     # --- solve ------------------------------------------------------------------------------
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
         objective, constraint = self.build(state, request)
         if self.workspace is None:
-            self.workspace = self._pattern(state)
+            p_mask, a_mask = self._pattern(state)
+            self.workspace = QPWorkspace(p_mask, a_mask, self._settings)
+            self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self._settings)
         x = self.workspace.solve(objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
+        status, iterations = self.workspace.last_status, self.workspace.last_iterations
+        solved = x is not None
+        if x is None:  # first fallback: the same physics with the contacts as a heavy task
+            objective, constraint = self.build(state, request, relaxed=True)
+            x = self.relaxed_workspace.solve(objective.H, objective.c, constraint.G, constraint.lower,
+                                             constraint.upper)
         L = self.layout
         if x is not None:
             torques = self.torques_from_solution(state, x)
@@ -144,17 +176,17 @@ class WholeBodyController:
                 self._last_good, self._failures_in_a_row = torques, 0
                 qdd = np.zeros(self.model.nv)
                 qdd[L.active_v] = x[L.qdd]
-                return WbcResult(torques, qdd, {s: x[L.wrench(s)].copy() for s in SIDES}, True,
-                                 self.workspace.last_status, self.workspace.last_iterations)
-        # Fallback: the last good torques, decayed, so that a transient failure is bridged and a
+                return WbcResult(torques, qdd, {s: x[L.wrench(s)].copy() for s in SIDES}, solved, status,
+                                 iterations)
+        # Last fallback: the last good torques, decayed, so that a transient failure is bridged and a
         # persistent one fades out instead of holding stale torques.
         self._failures_in_a_row += 1
         if self._last_good is None:
             torques = np.zeros(len(self.model.joint_names))
         else:
             torques = self._last_good * self.fallback_decay ** self._failures_in_a_row
-        return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False,
-                         self.workspace.last_status, self.workspace.last_iterations)
+        return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False, status,
+                         iterations)
 
     def torques_from_solution(self, state: RobotState, x: np.ndarray) -> np.ndarray:
         """Eq. 2, actuated rows: tau = M_a qdd + h_a - J_a^T lambda (upper body: gravity and
