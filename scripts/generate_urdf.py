@@ -15,6 +15,7 @@ Run from the repository root:  python scripts/generate_urdf.py [REFERENCE_DIR]
 from __future__ import annotations
 
 import math
+import os
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -29,8 +30,12 @@ ACTUATED = [
     *[f"{s}_arm_{j}" for s in "lr" for j in ("shy", "shx", "ely", "elx", "wry", "wrx")],
     *[f"{s}_leg_{j}" for s in "lr" for j in ("hpz", "hpx", "hpy", "kny", "aky", "akx")],
 ]
-# v3 leg effort limits [N m] (the reference README's table); see docs/model.md.
+# Leg effort limits [N m] (the reference README's table). The model uses the v4 values: with
+# the v3 ones (knee 220 N m) the walking controller holds the knees at their limit for much of
+# every stance and falls at 0.5 m/s; see docs/model.md for the measurement.
 LEG_EFFORT_V3 = {"hpz": 110.0, "hpx": 180.0, "hpy": 260.0, "kny": 220.0, "aky": 700.0, "akx": 90.0}
+LEG_EFFORT_V4 = {"hpz": 275.0, "hpx": 530.0, "hpy": 840.0, "kny": 890.0, "aky": 740.0, "akx": 360.0}
+LEG_EFFORT = LEG_EFFORT_V3 if os.environ.get("WALKCTL_LEG_LIMITS") == "v3" else LEG_EFFORT_V4
 FOOT_BOX_SIZE = (0.26, 0.124887, 0.05)
 FOOT_BOX_CENTER = (0.048, 0.0, -0.056119)
 
@@ -190,7 +195,7 @@ def generate(reference: Path) -> str:
             lim = j.find("limit")
             effort = float(lim.get("effort"))
             if "_leg_" in name:
-                effort = LEG_EFFORT_V3[name.split("_")[-1]]
+                effort = LEG_EFFORT[name.split("_")[-1]]
             ET.SubElement(joint, "limit", effort=f"{effort:g}", velocity=lim.get("velocity"),
                           lower=lim.get("lower"), upper=lim.get("upper"))
 

@@ -723,7 +723,7 @@
     <child link="l_foot" />
     <axis xyz="1 0 0" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="90" velocity="12" lower="-0.8" upper="0.8" />
+    <limit effort="360" velocity="12" lower="-0.8" upper="0.8" />
   </joint>
   <joint name="l_leg_aky" type="revolute">
     <origin xyz="0 0 -0.422" rpy="0 0 0" />
@@ -731,7 +731,7 @@
     <child link="l_talus" />
     <axis xyz="0 1 0" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="700" velocity="12" lower="-1" upper="0.7" />
+    <limit effort="740" velocity="12" lower="-1" upper="0.7" />
   </joint>
   <joint name="l_leg_hpx" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
@@ -739,7 +739,7 @@
     <child link="l_lglut" />
     <axis xyz="1 0 0" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="180" velocity="12" lower="-0.523599" upper="0.523599" />
+    <limit effort="530" velocity="12" lower="-0.523599" upper="0.523599" />
   </joint>
   <joint name="l_leg_hpy" type="revolute">
     <origin xyz="0.05 0 -0.05" rpy="0 0 0" />
@@ -747,7 +747,7 @@
     <child link="l_uleg" />
     <axis xyz="0 1 0" />
     <dynamics damping="0.2" friction="0" />
-    <limit effort="260" velocity="12" lower="-1.72072" upper="0.524821" />
+    <limit effort="840" velocity="12" lower="-1.72072" upper="0.524821" />
   </joint>
   <joint name="l_leg_hpz" type="revolute">
     <origin xyz="0 0.089 0" rpy="0 0 0" />
@@ -755,7 +755,7 @@
     <child link="l_uglut" />
     <axis xyz="0 0 1" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="110" velocity="12" lower="-0.174533" upper="1.22173" />
+    <limit effort="275" velocity="12" lower="-0.174533" upper="1.22173" />
   </joint>
   <joint name="l_leg_kny" type="revolute">
     <origin xyz="-0.05 0 -0.374" rpy="0 0 0" />
@@ -763,7 +763,7 @@
     <child link="l_lleg" />
     <axis xyz="0 1 0" />
     <dynamics damping="0.2" friction="0" />
-    <limit effort="220" velocity="12" lower="0" upper="2.38569" />
+    <limit effort="890" velocity="12" lower="0" upper="2.38569" />
   </joint>
   <joint name="neck_ry" type="revolute">
     <origin xyz="0.21672 0 0.53796" rpy="0 0 0" />
@@ -827,7 +827,7 @@
     <child link="r_foot" />
     <axis xyz="1 0 0" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="90" velocity="12" lower="-0.8" upper="0.8" />
+    <limit effort="360" velocity="12" lower="-0.8" upper="0.8" />
   </joint>
   <joint name="r_leg_aky" type="revolute">
     <origin xyz="0 0 -0.422" rpy="0 0 0" />
@@ -835,7 +835,7 @@
     <child link="r_talus" />
     <axis xyz="0 1 0" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="700" velocity="12" lower="-1" upper="0.7" />
+    <limit effort="740" velocity="12" lower="-1" upper="0.7" />
   </joint>
   <joint name="r_leg_hpx" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
@@ -843,7 +843,7 @@
     <child link="r_lglut" />
     <axis xyz="1 0 0" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="180" velocity="12" lower="-0.523599" upper="0.523599" />
+    <limit effort="530" velocity="12" lower="-0.523599" upper="0.523599" />
   </joint>
   <joint name="r_leg_hpy" type="revolute">
     <origin xyz="0.05 0 -0.05" rpy="0 0 0" />
@@ -851,7 +851,7 @@
     <child link="r_uleg" />
     <axis xyz="0 1 0" />
     <dynamics damping="0.2" friction="0" />
-    <limit effort="260" velocity="12" lower="-1.72072" upper="0.524821" />
+    <limit effort="840" velocity="12" lower="-1.72072" upper="0.524821" />
   </joint>
   <joint name="r_leg_hpz" type="revolute">
     <origin xyz="0 -0.089 0" rpy="0 0 0" />
@@ -859,7 +859,7 @@
     <child link="r_uglut" />
     <axis xyz="0 0 1" />
     <dynamics damping="0.1" friction="0" />
-    <limit effort="110" velocity="12" lower="-1.22173" upper="0.174533" />
+    <limit effort="275" velocity="12" lower="-1.22173" upper="0.174533" />
   </joint>
   <joint name="r_leg_kny" type="revolute">
     <origin xyz="-0.05 0 -0.374" rpy="0 0 0" />
@@ -867,7 +867,7 @@
     <child link="r_lleg" />
     <axis xyz="0 1 0" />
     <dynamics damping="0.2" friction="0" />
-    <limit effort="220" velocity="12" lower="0" upper="2.38569" />
+    <limit effort="890" velocity="12" lower="0" upper="2.38569" />
   </joint>
   <joint name="r_situational_awareness_camera_joint" type="fixed">
     <origin xyz="0.216409 -0.121799 0.406759" rpy="1.5708 0 -1.309" />

@@ -45,14 +45,17 @@ def yaw_rotation(rotation: np.ndarray) -> np.ndarray:
 
 @dataclass
 class SpeedRegulator:
-    """The PD on the average velocity above the MPC (Sec. III-B): it corrects biased errors by
-    offsetting the v_ref the MPC tracks. Updated once per step from the CoM displacement over
-    that step; with ``position_feedback`` (Fig. 6) also a P term on x(t) = x_0 + v_ref t.
+    """The regulator on the average velocity above the MPC (Sec. III-B): it corrects biased
+    errors by offsetting the v_ref the MPC tracks. Updated once per step from the CoM
+    displacement over that step. The paper's PD, plus an integral term (the measured robot
+    walks systematically slower than the LIPM predicts, a bias a PD only reduces); with
+    ``position_feedback`` (Fig. 6) also a P term on x(t) = x_0 + v_ref t.
     """
 
     v_ref: np.ndarray  # commanded average velocity [m/s]
     kp: float = 0.3
     kd: float = 0.05
+    ki: float = 0.5  # [1/s] integral of the velocity error: removes the steady bias a PD leaves
     position_gain: float = 0.3  # [1/s]
     position_feedback: bool = False
     limit: float = 0.3  # largest offset from v_ref [m/s]
@@ -61,6 +64,7 @@ class SpeedRegulator:
         self.v_ref = np.asarray(self.v_ref, float)
         self._previous_error = np.zeros(2)
         self._offset = np.zeros(2)
+        self._integral = np.zeros(2)
         self._start: tuple[float, np.ndarray] | None = None
 
     def reset(self, time: float, position_com_xy: np.ndarray) -> None:
@@ -69,7 +73,9 @@ class SpeedRegulator:
     def update(self, time: float, position_com_xy: np.ndarray, measured_average_velocity: np.ndarray,
                step_period: float) -> None:
         error = self.v_ref - measured_average_velocity
-        offset = self.kp * error + self.kd * (error - self._previous_error) / step_period
+        self._integral = np.clip(self._integral + error * step_period, -self.limit / max(self.ki, 1e-9),
+                                 self.limit / max(self.ki, 1e-9))
+        offset = self.kp * error + self.kd * (error - self._previous_error) / step_period + self.ki * self._integral
         self._previous_error = error
         if self.position_feedback and self._start is not None:
             t0, x0 = self._start

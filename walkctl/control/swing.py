@@ -2,8 +2,9 @@
 plane from the previous footstep to the current target P[1], at rest at both ends.
 
     s = t / T in [0, 1]
-    xy(s) = xy_0 + (P1 - xy_0) sigma(s),  sigma = 10 s^3 - 15 s^4 + 6 s^5  (zero rate and
-            acceleration at both ends: the paper's "soft transitions")
+    xy(s) = xy_0 + (P1 - xy_0) sigma(s / s_p), sigma = 10 u^3 - 15 u^4 + 6 u^5 (zero rate and
+            acceleration at both ends: the paper's "soft transitions"); the planar motion is
+            done at s_p = ``planar_share`` < 1 so the foot is above P1 before it sets down
     z(s)  = z_0 + (z_1 - z_0) sigma(s) + h sin^2(pi s)                    (zero rate at both ends)
 
 Re-targeting is smooth: the target P1 enters only through (P1 - xy_0) sigma(s), so a moving
@@ -29,16 +30,24 @@ class SwingArc:
     target_in_world: np.ndarray  # (3,) sole centre at touchdown [m] (moves as the MPC re-plans)
     duration: float  # [s]
     height: float  # apex clearance [m]
+    planar_share: float = 0.8  # fraction of the swing over which the foot moves in the plane
 
     def reference(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(position, velocity, acceleration) of the sole centre at ``time`` since lift-off."""
         T = self.duration
         s = min(max(time / T, 0.0), 1.0)
-        sig, dsig, ddsig = _sigma(s)
+        Tp = T * self.planar_share
+        sig, dsig, ddsig = _sigma(min(s / self.planar_share, 1.0))
         delta = self.target_in_world - self.start_in_world
         position = self.start_in_world + delta * sig
-        velocity = delta * dsig / T
-        acceleration = delta * ddsig / T**2
+        velocity = delta * dsig / Tp
+        acceleration = delta * ddsig / Tp**2
+        # height: its own transition over the whole swing
+        zsig, zdsig, zddsig = _sigma(s)
+        dz = delta[2]
+        position[2] = self.start_in_world[2] + dz * zsig
+        velocity[2] = dz * zdsig / T
+        acceleration[2] = dz * zddsig / T**2
         bump = math.sin(math.pi * s)
         position[2] += self.height * bump**2
         velocity[2] += self.height * math.pi * math.sin(2 * math.pi * s) / T

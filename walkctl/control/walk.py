@@ -27,7 +27,7 @@ from walkctl.robot.state import Observation
 
 @dataclass(frozen=True)
 class WalkGains:
-    com_height: PDGains = PDGains.critical(100.0)
+    com_height: PDGains = PDGains.critical(30.0)
     com_double_support: PDGains = PDGains.critical(60.0)  # standing and weight shift
     torso: PDGains = PDGains.critical(100.0)
     swing_position: PDGains = PDGains.critical(900.0)
