@@ -29,7 +29,7 @@ from walkctl.robot.state import Observation
 class WalkGains:
     com_height: PDGains = PDGains.critical(30.0)
     com_double_support: PDGains = PDGains.critical(60.0)  # standing and weight shift
-    torso: PDGains = PDGains.critical(100.0)
+    torso: PDGains = PDGains.critical(20.0)
     swing_position: PDGains = PDGains.critical(900.0)
     swing_orientation: PDGains = PDGains.critical(400.0)
     swing_height: float = 0.07  # apex clearance [m]

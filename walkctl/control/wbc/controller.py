@@ -101,7 +101,8 @@ class WholeBodyController:
         """The QP for this tick. ``relaxed``: the stance feet's no-acceleration (Eq. 3) becomes a
         heavily weighted task instead of an equality; the QP is then always feasible (zero
         wrenches and any admissible torques satisfy it), at the price of a foot that may slip or
-        tilt. Used only when the exact problem has no solution."""
+        tilt, and the joint-range rows are dropped. Used only when the exact problem has no
+        solution."""
         L, w = self.layout, self.weights
         com = regulate_com_acceleration(request.acceleration_com_in_world, self.friction)
         terms = [tasks.weighted(tasks.com_acceleration(state, L, com), w.com),
@@ -133,6 +134,10 @@ class WholeBodyController:
             cons.joint_position_limits(state, L, self.model.leg_v_indices, self.model.leg_v_indices + 1,
                                        self.leg_lower, self.leg_upper, self.limit_horizon, self.limit_acceleration),
         ])
+        if relaxed:  # joint-range rows could conflict with the torque limits: free them too
+            n_range = len(self.model.leg_v_indices)
+            constraint.lower[-n_range:] = -np.inf
+            constraint.upper[-n_range:] = np.inf
         return tasks.Objective(H, c), constraint
 
     def _pattern(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
