@@ -31,4 +31,4 @@ def quiet_stdout() -> Iterator[None]:
 
 
 with quiet_stdout():
-    import pybullet
+    pass

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from walkctl.sim._pybullet import pybullet as p
-from walkctl.sim._pybullet import quiet_stdout
 
 from walkctl import WalkctlError
 from walkctl.robot.state import Observation
+from walkctl.sim._pybullet import pybullet as p
+from walkctl.sim._pybullet import quiet_stdout
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 

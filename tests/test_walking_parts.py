@@ -1,0 +1,145 @@
+"""The high level's pieces, without simulation: LIPM, MPC, swing arcs, gait."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from walkctl.control.footsteps import FootstepMPC
+from walkctl.control.gait import Gait, Mode
+from walkctl.control.lipm import GRAVITY, acceleration, transition
+from walkctl.control.regulators import SpeedRegulator
+from walkctl.control.swing import SwingArc
+
+
+@pytest.mark.parametrize("duration", [0.05, 0.25, 0.5])
+def test_lipm_closed_form_matches_numerical_integration(duration: float) -> None:
+    z0, base = 1.05, 0.1
+    state = np.array([0.02, -0.3])
+    A, B = transition(duration, z0)
+    closed = A @ state + B * base
+    x, xd, dt = state[0], state[1], 1e-5
+    for _ in range(int(round(duration / dt))):  # RK2 on Eq. 5
+        xd_mid = xd + 0.5 * dt * GRAVITY / z0 * (x - base)
+        x_mid = x + 0.5 * dt * xd
+        x, xd = x + dt * xd_mid, xd + dt * GRAVITY / z0 * (x_mid - base)
+    np.testing.assert_allclose(closed, [x, xd], atol=1e-7)
+    # Eq. 8 as printed in the paper, with h = e^{T/tau}
+    tau = math.sqrt(z0 / GRAVITY)
+    h = math.exp(duration / tau)
+    eq8 = state[0] * (1 / (2 * h) + h / 2) + state[1] * tau * (-1 / (2 * h) + h / 2) + base * (1 - 1 / (2 * h) - h / 2)
+    assert closed[0] == pytest.approx(eq8)
+
+
+def _simulate(v_ref: tuple[float, float], seconds: float = 12.0, d: float = 0.25, replan_every: int = 10):
+    """The MPC closing the loop on an ideal LIPM (footsteps land where planned), re-planning
+    every ``replan_every`` ms to keep the test fast."""
+    T, z0, dt = 0.5, 1.05, 1e-3
+    mpc = FootstepMPC(5, T, z0, d)
+    com, vel = np.array([0.0, 0.0]), np.zeros(2)
+    stance, left, in_step = np.array([0.0, 0.09]), True, T / 2
+    steps, history = [stance.copy()], []
+    plan = None
+    for k in range(int(seconds / dt)):
+        if plan is None or k % replan_every == 0 or in_step >= T - dt - 1e-9:
+            plan = mpc.plan(com, vel, stance, T - in_step, left, np.array(v_ref))
+        vel = vel + acceleration(com, stance, z0) * dt
+        com = com + vel * dt
+        in_step += dt
+        if in_step >= T - 1e-9:
+            stance, left, in_step = plan.footsteps[0].copy(), not left, 0.0
+            steps.append(stance.copy())
+        history.append((k * dt, *com))
+    return np.array(history), np.array(steps)
+
+
+@pytest.mark.parametrize("v_ref", [(0.0, 0.0), (0.3, 0.0), (-0.2, 0.0), (0.0, 0.1)])
+def test_mpc_reaches_v_ref_and_keeps_the_feet_apart(v_ref: tuple[float, float]) -> None:
+    history, steps = _simulate(v_ref)
+    half = history[len(history) // 2:]
+    mean_velocity = (half[-1, 1:] - half[0, 1:]) / (half[-1, 0] - half[0, 0])
+    np.testing.assert_allclose(mean_velocity, v_ref, atol=0.01)
+    gaps = np.diff(steps[:, 1])
+    assert np.all(np.abs(gaps[1:]) >= 0.15 - 1e-6), "feet closer than the minimum width"
+    assert np.all(np.sign(gaps[1:]) != np.sign(gaps[:-1])), "feet crossed (the gap must alternate sides)"
+
+
+def test_mpc_recovers_from_a_lateral_velocity_kick() -> None:
+    """A sideways velocity away from the stance foot (a push): a wide step catches it, then the
+    gait returns to its normal width. (A kick whose divergent component would land beyond the
+    widest step plus the no-crossing rule is not capturable by any footstep plan.)"""
+    T, z0, dt = 0.5, 1.05, 1e-3
+    mpc = FootstepMPC(5, T, z0, 0.25)
+    com, vel = np.array([0.0, 0.05]), np.array([0.0, -0.15])
+    stance, left, in_step = np.array([0.0, 0.1]), True, 0.0
+    plan, steps = None, [stance.copy()]
+    for k in range(int(6 / dt)):
+        if plan is None or k % 10 == 0 or in_step >= T - dt - 1e-9:
+            plan = mpc.plan(com, vel, stance, T - in_step, left, np.zeros(2))
+        vel = vel + acceleration(com, stance, z0) * dt
+        com = com + vel * dt
+        in_step += dt
+        if in_step >= T - 1e-9:
+            stance, left, in_step = plan.footsteps[0].copy(), not left, 0.0
+            steps.append(stance.copy())
+    gaps = np.abs(np.diff(np.array(steps)[:, 1]))
+    assert gaps[0] > 0.35, "the first step is a wide, catching step"
+    assert np.all(np.abs(gaps[-4:] - gaps[-1]) < 0.02) and gaps[-1] < 0.3, "back to a regular gait"
+    assert abs(vel[1]) < 0.5
+
+
+def test_mpc_pins_the_next_step_when_asked() -> None:
+    mpc = FootstepMPC(5, 0.5, 1.05, 0.25)
+    pinned = np.array([0.12, -0.17])
+    plan = mpc.plan(np.array([0.0, 0.0]), np.array([0.2, 0.1]), np.array([0.0, 0.1]), 0.05, True,
+                    np.array([0.3, 0.0]), fixed_next=pinned)
+    np.testing.assert_allclose(plan.footsteps[0], pinned, atol=1e-4)
+
+
+def test_swing_arc_starts_and_ends_at_rest_at_the_right_places() -> None:
+    start, target = np.array([0.0, -0.1, 0.0]), np.array([0.3, -0.12, -0.005])
+    arc = SwingArc(start.copy(), target.copy(), 0.5, 0.07)
+    p0, v0, _ = arc.reference(0.0)
+    p1, v1, _ = arc.reference(0.5)
+    np.testing.assert_allclose(p0, start, atol=1e-12)
+    np.testing.assert_allclose(p1, target, atol=1e-12)
+    np.testing.assert_allclose(v0, 0.0, atol=1e-12)
+    np.testing.assert_allclose(v1, 0.0, atol=1e-12)
+    apex = max(arc.reference(t)[0][2] for t in np.linspace(0, 0.5, 101))
+    assert apex == pytest.approx(0.07, abs=0.01)
+    # velocity and acceleration are the derivatives of the position
+    h = 1e-5
+    for t in (0.1, 0.25, 0.37):
+        pm, pp = arc.reference(t - h)[0], arc.reference(t + h)[0]
+        np.testing.assert_allclose(arc.reference(t)[1], (pp - pm) / (2 * h), atol=1e-5)
+        vm, vp = arc.reference(t - h)[1], arc.reference(t + h)[1]
+        np.testing.assert_allclose(arc.reference(t)[2], (vp - vm) / (2 * h), atol=1e-3)
+
+
+def test_retargeting_moves_the_reference_continuously() -> None:
+    arc = SwingArc(np.zeros(3), np.array([0.3, 0.0, 0.0]), 0.5, 0.07)
+    before = arc.reference(0.2)[0]
+    arc.target_in_world[:2] += [0.01, 0.01]
+    after = arc.reference(0.2)[0]
+    assert np.linalg.norm(after - before) < 0.02
+    np.testing.assert_allclose(arc.reference(0.0)[0], 0.0, atol=1e-12)  # lift-off point unchanged
+
+
+def test_gait_is_fixed_period_alternating_with_a_half_first_step() -> None:
+    gait = Gait(0.5)
+    assert gait.phase(0.1).mode is Mode.STAND and gait.phase(1.0).mode is Mode.SHIFT
+    first = gait.phase(gait.walk_start + 0.1)
+    assert first.stance == "left" and first.step == 0 and first.remaining == pytest.approx(0.15)
+    stances = [gait.phase(gait.walk_start + 0.25 + 0.5 * k + 0.01).stance for k in range(6)]
+    assert stances == ["right", "left"] * 3
+
+
+def test_speed_regulator_removes_a_steady_bias() -> None:
+    reg = SpeedRegulator(np.array([0.4, 0.0]))
+    measured = np.zeros(2)
+    for _ in range(60):  # a plant that walks at 80 % of its command
+        measured = 0.8 * reg.command
+        reg.update(0.0, np.zeros(2), measured, 0.5)
+    np.testing.assert_allclose(0.8 * reg.command, [0.4, 0.0], atol=0.01)
