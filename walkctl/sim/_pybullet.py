@@ -31,4 +31,6 @@ def quiet_stdout() -> Iterator[None]:
 
 
 with quiet_stdout():
-    pass
+    import pybullet
+
+__all__ = ["pybullet", "quiet_stdout"]

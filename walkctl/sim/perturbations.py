@@ -160,9 +160,9 @@ def apply_model_errors(urdf_text: str, added_mass: Mapping[str, float], link_len
         direction = segment / length
         origin.set("xyz", _fmt(segment * scale))
 
-        def stretch(point: np.ndarray) -> np.ndarray:  # scale the component along the segment
-            along = float(point @ direction)
-            return point + direction * along * (scale - 1.0)
+        def stretch(point: np.ndarray, direction: np.ndarray = direction, scale: float = scale) -> np.ndarray:
+            """Scale the component along the segment."""
+            return point + direction * float(point @ direction) * (scale - 1.0)
 
         inertial_origin = links[name].find("inertial/origin")
         inertial_origin.set("xyz", _fmt(stretch(_floats(inertial_origin.get("xyz")))))
