@@ -26,6 +26,7 @@ import osqp
 import scipy.sparse as sp
 
 from walkctl.control.lipm import transition
+from walkctl.control.wbc.qp import FastOSQP
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,18 @@ class FootstepMPC:
         self._H = sp.block_diag([H_axis, H_axis], format="csc")
         self._C = sp.block_diag([C, C], format="csc")
         self._solver: osqp.OSQP | None = None
+        self._fast: FastOSQP | None = None
         self._last: np.ndarray | None = None
+        # per-tick buffers and constants
+        self._i = np.arange(1, N + 1)
+        self._odd = (self._i % 2).astype(float)
+        self._alternate = np.where(self._i % 2 == 1, 1.0, -1.0)
+        self._q_velocity = -2 * weights.velocity * V.sum(axis=0)  # times v_ref of the axis
+        self._q_velocity[self._cd[N]] += -2 * weights.end_velocity
+        self._q = np.zeros(2 * n)
+        self._lower = np.zeros(2 * rows)
+        self._upper = np.zeros(2 * rows)
+        self._lower[2 + 2 * N:rows], self._upper[2 + 2 * N:rows] = -limits.backward, limits.forward
 
     def plan(self, com_position: np.ndarray, com_velocity: np.ndarray, stance: np.ndarray, remaining: float,
              stance_is_left: bool, v_ref: np.ndarray, fixed_next: np.ndarray | None = None) -> FootstepPlan:
@@ -111,51 +123,50 @@ class FootstepMPC:
         foot is about to land there) while P[2..N] are still re-planned."""
         N, T, w, n, m = self.N, self.T, self.weights, self._n_axis, self._rows_axis
         A0, B0 = transition(max(remaining, 0.0), self.z0)
+        # Eq. 10, first row, both axes at once: columns are x and y
+        s1 = A0 @ np.array([com_position[:2], com_velocity[:2]]) + np.outer(B0, stance[:2])
         k = -1.0 if stance_is_left else 1.0  # the next foot lands to the right of a left stance
-        i = np.arange(1, N + 1)
-        side = k * np.where(i % 2 == 1, 1.0, -1.0)  # +1: step i lands left of the previous foot
-        lim = self.limits
-        q = np.zeros(2 * n)
-        lower = np.zeros(2 * m)
-        upper = np.zeros(2 * m)
+        # Eq. 11 (see the module note on 2iT): P_des[i] = P[0] + i T v_ref + (i mod 2) [0, d k]
+        p_des = stance[:2] + np.outer(self._i * T, v_ref[:2])
+        p_des[:, 1] += self._odd * self.d * k
+        q, lower, upper = self._q, self._lower, self._upper
         for axis in range(2):
-            s1 = A0 @ np.array([com_position[axis], com_velocity[axis]]) + B0 * stance[axis]  # Eq. 10, first row
-            p_des = stance[axis] + i * T * v_ref[axis]  # Eq. 11 (see the module note on 2iT)
-            if axis == 1:
-                p_des = p_des + (i % 2) * self.d * k
-                lo = np.where(side > 0, lim.min_width, -lim.max_width)
-                hi = np.where(side > 0, lim.max_width, -lim.min_width)
-            else:
-                lo, hi = np.full(N, -lim.backward), np.full(N, lim.forward)
             qa = q[axis * n:(axis + 1) * n]
-            qa += -2 * w.velocity * v_ref[axis] * self._V.sum(axis=0)
-            qa[self._p] += -2 * w.placement * p_des
-            qa[self._cd[N]] += -2 * w.end_velocity * v_ref[axis]
+            qa[:] = self._q_velocity * v_ref[axis]
+            qa[self._p] += -2 * w.placement * p_des[:, axis]
             la, ua = lower[axis * m:(axis + 1) * m], upper[axis * m:(axis + 1) * m]
-            la[:2] = ua[:2] = s1
-            la[2 + 2 * N:], ua[2 + 2 * N:] = lo, hi
-            la[2 + 2 * N] += stance[axis]
-            ua[2 + 2 * N] += stance[axis]
+            la[:2] = ua[:2] = s1[:, axis]
+        lim = self.limits
+        side = k * self._alternate  # +1: step i lands left of the previous foot
+        y_lo, y_hi = lower[m + 2 + 2 * N:], upper[m + 2 + 2 * N:]
+        y_lo[:] = np.where(side > 0, lim.min_width, -lim.max_width)
+        y_hi[:] = np.where(side > 0, lim.max_width, -lim.min_width)
+        for axis in range(2):
+            row = axis * m + 2 + 2 * N
+            lower[row] += stance[axis]
+            upper[row] += stance[axis]
             if fixed_next is not None:
-                la[2 + 2 * N] = ua[2 + 2 * N] = fixed_next[axis]
+                lower[row] = upper[row] = fixed_next[axis]
         if self._solver is None:
             self._solver = osqp.OSQP()
             self._solver.setup(self._H, q, self._C, lower, upper, verbose=False, eps_abs=1e-5, eps_rel=1e-5,
                                polishing=False, warm_starting=True, max_iter=400)
+            self._fast = FastOSQP(self._solver)
         else:
-            self._solver.update(q=q, l=lower, u=upper)
-        result = self._solver.solve(raise_error=False)
-        solved = result.info.status_val in (1, 2)
-        usable = result.x is not None and np.all(np.isfinite(result.x)) and result.info.status_val in (1, 2, 7)
+            self._fast.update(q=q, l=lower, u=upper)
+        # reset the x reach rows for the next tick (they were offset by the stance in place)
+        lower[2 + 2 * N:m], upper[2 + 2 * N:m] = -lim.backward, lim.forward
+        status, _, _, x = self._fast.solve()
+        solved = status in (1, 2)
+        usable = x is not None and status in (1, 2, 7) and np.all(np.isfinite(x))
         if usable:  # an unconverged ADMM iterate (max_iter) is still a better plan than a stale one
-            z = result.x
-            self._last = z.copy()
+            z = np.array(x)
+            self._last = z
         elif self._last is not None:
             z = self._last
         else:
             z = np.zeros(2 * n)
-            z[self._p] = stance[0] + i * T * v_ref[0]
-            z[n + self._p] = stance[1] + (i % 2) * self.d * k
+            z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
         steps = np.stack([z[self._p], z[n + self._p]], axis=1)
         com = np.stack([z[self._c], z[n + self._c]], axis=1)
         return FootstepPlan(steps, com, solved)

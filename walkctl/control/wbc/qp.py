@@ -14,6 +14,42 @@ import scipy.sparse as sp
 
 SOLVED = {1, 2}  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
 _TINY = 1e-30  # stands in for a structural entry that happens to be 0 at set-up
+OSQP_INFINITY = 1e30
+
+
+class FastOSQP:
+    """The per-tick calls of an ``osqp.OSQP`` (1.x) without the Python wrapper's bookkeeping
+    (derivative caches, a results namespace built on every solve: ~50 us a tick here).
+    Falls back to the public API if the extension object is not where 1.x keeps it."""
+
+    def __init__(self, solver: osqp.OSQP) -> None:
+        self.solver = solver
+        self._ext = getattr(solver, "_solver", None)
+        if self._ext is None or not hasattr(self._ext, "update_data_vec"):
+            self._ext = None
+
+    def update(self, q=None, l=None, u=None, Px=None, Ax=None) -> None:  # noqa: E741
+        if self._ext is None:
+            kwargs = {k: v for k, v in {"q": q, "l": l, "u": u, "Px": Px, "Ax": Ax}.items() if v is not None}
+            self.solver.update(**kwargs)
+            return
+        if l is not None:
+            l = np.maximum(l, -OSQP_INFINITY)  # noqa: E741
+        if u is not None:
+            u = np.minimum(u, OSQP_INFINITY)
+        if q is not None or l is not None or u is not None:
+            self._ext.update_data_vec(q=q, l=l, u=u)
+        if Px is not None or Ax is not None:
+            self._ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
+
+    def solve(self) -> tuple[int, str, int, np.ndarray | None]:
+        """(status_val, status, iterations, x)."""
+        if self._ext is None:
+            result = self.solver.solve(raise_error=False)
+            return result.info.status_val, result.info.status, result.info.iter, result.x
+        self._ext.solve()
+        info = self._ext.info
+        return info.status_val, info.status, info.iter, self._ext.solution.x
 
 
 @dataclass(frozen=True)
@@ -55,6 +91,7 @@ class QPWorkspace:
         self._ax = np.zeros(len(self._a.rows))
         self.settings = settings
         self._solver: osqp.OSQP | None = None
+        self._fast: FastOSQP | None = None
         self.n, self.m = n, a_mask.shape[0]
         self.last_status = "not run"
         self.last_iterations = 0
@@ -65,6 +102,7 @@ class QPWorkspace:
         self._solver.setup(self._p.matrix(np.triu(P)), q, self._a.matrix(A), lower, upper, verbose=False,
                            eps_abs=s.eps_abs, eps_rel=s.eps_rel, max_iter=s.max_iter, polishing=s.polish,
                            warm_starting=True, rho=s.rho, adaptive_rho_interval=s.adaptive_rho_interval)
+        self._fast = FastOSQP(self._solver)
 
     def solve(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
               ) -> np.ndarray | None:
@@ -72,13 +110,11 @@ class QPWorkspace:
         if self._solver is None:
             self._setup(P, q, A, lower, upper)
         else:
-            self._solver.update(q=q, l=lower, u=upper, Px=self._p.values(P, self._px), Ax=self._a.values(A, self._ax))
-        result = self._solver.solve(raise_error=False)
-        self.last_status = result.info.status
-        self.last_iterations = result.info.iter
-        if result.info.status_val not in SOLVED or result.x is None or not np.all(np.isfinite(result.x)):
+            self._fast.update(q=q, l=lower, u=upper, Px=self._p.values(P, self._px), Ax=self._a.values(A, self._ax))
+        status_val, self.last_status, self.last_iterations, x = self._fast.solve()
+        if status_val not in SOLVED or x is None or not np.all(np.isfinite(x)):
             return None
-        return result.x
+        return np.array(x)
 
     def covers(self, P: np.ndarray, A: np.ndarray) -> bool:
         """True if every nonzero of P (upper) and A lies in the fixed pattern (for tests)."""

@@ -1,0 +1,63 @@
+"""Whole-body QP time per tick (build + OSQP solve + torques), on the states and requests of
+real closed-loop runs (standing, and walking at 0.3 m/s).
+
+    python benchmarks/bench_wbc.py [--seconds 10]
+
+Printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+from _replay import record_observations, stats
+
+from walkctl.control.controller import build_controller
+from walkctl.control.wbc.controller import WholeBodyController
+from walkctl.robot.model import RobotModel
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def captured_problems(experiment: str, seconds: float, *overrides: str) -> tuple[list, object]:
+    """(state, request) of every tick of a replayed run."""
+    observations, exp = record_observations(str(ROOT / "experiments" / experiment), seconds, *overrides)
+    controller = build_controller(RobotModel(), exp.controller, exp.world.friction, exp.world.timestep)
+    problems = []
+    solve = controller.wbc.solve
+
+    def capture(state, request):
+        problems.append((state, request))
+        return solve(state, request)
+
+    controller.wbc.solve = capture
+    for obs in observations:
+        controller.compute(obs)
+    return problems, exp
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0)
+    args = parser.parse_args()
+    print(f"whole-body QP per tick [ms], {args.seconds:g} s of recorded states")
+    print(f"{'run':16s} {'mean':>7s} {'p50':>7s} {'p99':>7s}  failures  OSQP iterations (mean)")
+    for name, experiment, overrides in (("stand", "stand.yaml", ()),
+                                        ("walk 0.3 m/s", "walk.yaml", ("controller.v_ref=[0.3,0]",))):
+        problems, exp = captured_problems(experiment, args.seconds, *overrides)
+        wbc = WholeBodyController(RobotModel(), exp.world.friction)
+        times, iterations, failures = [], [], 0
+        for state, request in problems:
+            start = time.perf_counter()
+            result = wbc.solve(state, request)
+            times.append((time.perf_counter() - start) * 1e3)
+            iterations.append(result.iterations)
+            failures += not result.solved
+        print(f"{name:16s} {stats(np.array(times))}  {failures:8d}  {np.mean(iterations):.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+"""The search of a sweep, pure (no simulation): the largest value at which every seed survives,
+assuming the outcome is monotone in the value (survives below a limit, falls above it)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Bisection:
+    """State of one bisection. ``next_value`` proposes what to try; ``record`` takes the
+    outcome (True = every seed survived). The ends are tried first: if ``low`` already fails
+    the limit is below the range; if ``high`` survives it is at least ``high``."""
+
+    low: float
+    high: float
+    tolerance: float
+    history: list[tuple[float, bool]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.high > self.low:
+            raise ValueError(f"--high ({self.high}) must be greater than --low ({self.low})")
+        if not self.tolerance > 0:
+            raise ValueError(f"--tolerance must be > 0, got {self.tolerance}")
+        self._passing: float | None = None  # largest value known to survive
+        self._failing: float | None = None  # smallest value known to fall
+
+    def record(self, value: float, survived: bool) -> None:
+        self.history.append((value, survived))
+        if survived:
+            self._passing = value if self._passing is None else max(self._passing, value)
+        else:
+            self._failing = value if self._failing is None else min(self._failing, value)
+
+    @property
+    def done(self) -> bool:
+        if self._failing is not None and self._failing <= self.low:
+            return True  # even the low end falls
+        if self._passing is not None and self._passing >= self.high:
+            return True  # the high end survives
+        if self._passing is None or self._failing is None:
+            return False
+        return self._failing - self._passing <= self.tolerance
+
+    def next_value(self) -> float | None:
+        if self.done:
+            return None
+        if self._passing is None and self._failing is None:
+            return self.low
+        if self._passing is None:  # low has not been tried yet (it failed somewhere above)
+            return self.low
+        if self._failing is None:
+            return self.high
+        return (self._passing + self._failing) / 2
+
+    @property
+    def limit(self) -> float | None:
+        """The largest value known to survive (None if even ``low`` falls)."""
+        return self._passing
+
+    @property
+    def bracket(self) -> tuple[float | None, float | None]:
+        return self._passing, self._failing
+
+
+def bisect(survives: Callable[[float], bool], low: float, high: float, tolerance: float) -> Bisection:
+    """Run a bisection to the end with a callable outcome (tests, small scripts)."""
+    search = Bisection(low, high, tolerance)
+    for value in iter_values(search):
+        search.record(value, survives(value))
+    return search
+
+
+def iter_values(search: Bisection) -> Iterator[float]:
+    while (value := search.next_value()) is not None:
+        yield value
