@@ -33,13 +33,14 @@ def test_lipm_closed_form_matches_numerical_integration(duration: float) -> None
     assert closed[0] == pytest.approx(eq8)
 
 
-def _simulate(v_ref: tuple[float, float], seconds: float = 12.0, d: float = 0.25, replan_every: int = 10):
+def _simulate(v_ref: tuple[float, float], seconds: float = 12.0, d: float = 0.25, replan_every: int = 10,
+              com=(0.0, 0.0), vel=(0.0, 0.0), stance=(0.0, 0.09), left: bool = True, in_step: float = 0.25):
     """The MPC closing the loop on an ideal LIPM (footsteps land where planned), re-planning
-    every ``replan_every`` ms to keep the test fast."""
+    every ``replan_every`` ms to keep the test fast. Returns (t, x, y) history, footsteps and
+    the final CoM velocity."""
     T, z0, dt = 0.5, 1.05, 1e-3
     mpc = FootstepMPC(5, T, z0, d)
-    com, vel = np.array([0.0, 0.0]), np.zeros(2)
-    stance, left, in_step = np.array([0.0, 0.09]), True, T / 2
+    com, vel, stance = np.array(com, float), np.array(vel, float), np.array(stance, float)
     steps, history = [stance.copy()], []
     plan = None
     for k in range(int(seconds / dt)):
@@ -52,12 +53,12 @@ def _simulate(v_ref: tuple[float, float], seconds: float = 12.0, d: float = 0.25
             stance, left, in_step = plan.footsteps[0].copy(), not left, 0.0
             steps.append(stance.copy())
         history.append((k * dt, *com))
-    return np.array(history), np.array(steps)
+    return np.array(history), np.array(steps), vel
 
 
 @pytest.mark.parametrize("v_ref", [(0.0, 0.0), (0.3, 0.0), (-0.2, 0.0), (0.0, 0.1)])
 def test_mpc_reaches_v_ref_and_keeps_the_feet_apart(v_ref: tuple[float, float]) -> None:
-    history, steps = _simulate(v_ref)
+    history, steps, _ = _simulate(v_ref)
     half = history[len(history) // 2:]
     mean_velocity = (half[-1, 1:] - half[0, 1:]) / (half[-1, 0] - half[0, 0])
     np.testing.assert_allclose(mean_velocity, v_ref, atol=0.01)
@@ -70,20 +71,8 @@ def test_mpc_recovers_from_a_lateral_velocity_kick() -> None:
     """A sideways velocity away from the stance foot (a push): a wide step catches it, then the
     gait returns to its normal width. (A kick whose divergent component would land beyond the
     widest step plus the no-crossing rule is not capturable by any footstep plan.)"""
-    T, z0, dt = 0.5, 1.05, 1e-3
-    mpc = FootstepMPC(5, T, z0, 0.25)
-    com, vel = np.array([0.0, 0.05]), np.array([0.0, -0.15])
-    stance, left, in_step = np.array([0.0, 0.1]), True, 0.0
-    plan, steps = None, [stance.copy()]
-    for k in range(int(6 / dt)):
-        if plan is None or k % 10 == 0 or in_step >= T - dt - 1e-9:
-            plan = mpc.plan(com, vel, stance, T - in_step, left, np.zeros(2))
-        vel = vel + acceleration(com, stance, z0) * dt
-        com = com + vel * dt
-        in_step += dt
-        if in_step >= T - 1e-9:
-            stance, left, in_step = plan.footsteps[0].copy(), not left, 0.0
-            steps.append(stance.copy())
+    _, steps, vel = _simulate((0.0, 0.0), seconds=6.0, com=(0.0, 0.05), vel=(0.0, -0.15), stance=(0.0, 0.1),
+                              in_step=0.0)
     gaps = np.abs(np.diff(np.array(steps)[:, 1]))
     assert gaps[0] > 0.35, "the first step is a wide, catching step"
     assert np.all(np.abs(gaps[-4:] - gaps[-1]) < 0.02) and gaps[-1] < 0.3, "back to a regular gait"
