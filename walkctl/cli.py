@@ -100,7 +100,7 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
             recorder = RerunRecorder(recording, link_names=world.link_names,
                                      link_shapes=load_link_shapes(model.urdf_path),
                                      leg_joint_names=list(LEG_JOINT_NAMES), experiment_name=exp.name,
-                                     flush_every=1000)
+                                     flush_every=1000, write_footer=False)
             if world.height_grid is not None:
                 recorder.log_terrain(*world.height_grid.mesh())
             else:

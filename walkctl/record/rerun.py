@@ -14,21 +14,26 @@ from pathlib import Path
 from types import TracebackType
 from typing import Protocol
 
-import numpy as np
-import pyarrow as pa
-import rerun as rr
-import rerun.blueprint as rrb
-from rerun.chunk import Chunk
+import os
 
-from walkctl.record.sample import LinkShape, TickSample
+# Runs write without Rerun's footer (flat memory, see RerunRecorder); silence the file sink's
+# warning about it unless the user asked for Rust logs themselves.
+os.environ.setdefault("RUST_LOG", "warn,re_log_encoding=error")
+
+import numpy as np  # noqa: E402
+import pyarrow as pa  # noqa: E402
+import rerun as rr  # noqa: E402
+import rerun.blueprint as rrb  # noqa: E402
+from rerun.chunk import Chunk  # noqa: E402
+
+from walkctl.record.sample import LinkShape, TickSample  # noqa: E402
 
 TIMELINE = "sim_time"
 WORLD_FRAME = "tf#/"  # the implicit frame of the entity root; `world` is attached to it by identity
 
 FOOT_SIZE_M = np.array([0.26, 0.125, 0.01])  # sole box, full sizes [m]
-# The given footstep point is the ankle's ground projection; the sole centre is ahead of it (world +x:
-# walkctl walks without turning) and the box lies on the ground.
-SOLE_CENTER_FROM_ANKLE_M = np.array([0.048, 0.0, 0.5 * FOOT_SIZE_M[2]])
+# Footstep points (the MPC's P[i], touchdowns) are sole centres on the ground; the box lies on it.
+SOLE_BOX_CENTER_FROM_POINT_M = np.array([0.0, 0.0, 0.5 * FOOT_SIZE_M[2]])
 PUSH_ARROW_M_PER_N = 0.005
 COM_TRAIL_S = 2.0
 MAX_TOUCHDOWNS = 512  # the newest ones are kept: a long run must not grow each touchdown log without bound
@@ -273,7 +278,7 @@ class RerunRecorder:
             self._touchdown_colors[:-1] = self._touchdown_colors[1:]
             self._n_touchdowns -= 1
         k = self._n_touchdowns
-        self._touchdown_centers[k] = np.asarray(position_in_world) + SOLE_CENTER_FROM_ANKLE_M
+        self._touchdown_centers[k] = np.asarray(position_in_world) + SOLE_BOX_CENTER_FROM_POINT_M
         self._touchdown_colors[k] = SIDE_COLORS[side]
         self._n_touchdowns += 1
         self._rec.set_time(TIMELINE, duration=_nanos(time))
@@ -390,8 +395,8 @@ class RerunRecorder:
         self._rec.log("world/com/trail", rr.LineStrips3D.from_fields(strips=strip))
 
 
-def _planned_footstep_columns(ankles_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
-    centers = ankles_in_world + SOLE_CENTER_FROM_ANKLE_M.astype(np.float32)
+def _planned_footstep_columns(soles_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
+    centers = soles_in_world + SOLE_BOX_CENTER_FROM_POINT_M.astype(np.float32)
     return rr.Boxes3D.columns(centers=centers).partition(lengths)
 
 
