@@ -84,6 +84,7 @@ class RobotModel:
         self.sole_frame_id = {s: m.getFrameId(f"{SIDE_PREFIX[s]}_sole") for s in SIDES}
         self.total_mass = float(pin.computeTotalMass(m))
         self._zero_v = np.zeros(self.nv)
+        self._lower_triangle = np.tril_indices(self.nv, -1)
         #: v-indices of the 12 leg joints (LEG_JOINT_NAMES order).
         self.leg_v_indices = np.array([self.joints[n].idx_v for n in LEG_JOINT_NAMES])
         #: v-indices of the 16 upper-body joints, in model order.
@@ -121,12 +122,22 @@ class RobotModel:
         return {s: self.data.oMf[self.sole_frame_id[s]].translation.copy() for s in SIDES}
 
 
+def rotation_from_quaternion_xyzw(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = quat
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
 def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio (q, v) from an :class:`~walkctl.robot.state.Observation` whose joint arrays
     are in Pinocchio order. The twist goes from world (PyBullet) to the base frame (Pinocchio)."""
     quat = np.asarray(obs.quaternion_base_in_world_xyzw, float)
     quat = quat / np.linalg.norm(quat)
-    rotation_base_to_world = pin.Quaternion(quat[3], quat[0], quat[1], quat[2]).toRotationMatrix()
+    rotation_base_to_world = rotation_from_quaternion_xyzw(quat)
     q = np.concatenate([obs.position_base_in_world, quat, obs.joint_positions])
     v = np.concatenate([
         rotation_base_to_world.T @ obs.linear_velocity_base_in_world,
@@ -165,13 +176,13 @@ class RobotState:
 def _compute_state(self: RobotModel, q: np.ndarray, v: np.ndarray) -> RobotState:
     m, d = self.model, self.data
     zero = self._zero_v
-    pin.computeAllTerms(m, d, q, v)  # M, h, joint Jacobians, CoM and its Jacobian, kinematics
-    mass = d.M
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    nle = d.nle.copy()
-    jcom = d.Jcom.copy()
-    pin.forwardKinematics(m, d, q, v, zero)  # accelerations at qdd = 0 for the biases
-    pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
+    mass = pin.crba(m, d, q).copy()  # Pinocchio fills the upper triangle: mirror it
+    mass[self._lower_triangle] = mass.T[self._lower_triangle]
+    nle = pin.nonLinearEffects(m, d, q, v).copy()  # h = C v + g
+    pin.computeJointJacobians(m, d, q)
+    jcom = pin.jacobianCenterOfMass(m, d, q, False).copy()
+    # last: kinematics with qdd = 0, so that data's accelerations are the biases (J-dot v)
+    pin.centerOfMass(m, d, q, v, zero)
     pin.updateFramePlacements(m, d)
     local = pin.ReferenceFrame.LOCAL
     transforms, jac, bias, vel = {}, {}, {}, {}

@@ -221,7 +221,9 @@ class World:
         rot_link = _quat_to_matrix(quat_link)
         position_link = np.array(com_pos) - rot_link @ self._base_inertial_position_in_link
         omega = np.array(ang)
-        linear_link = np.array(lin) + np.cross(omega, position_link - np.array(com_pos))
+        r = position_link - np.array(com_pos)
+        linear_link = np.array(lin) + (omega[1] * r[2] - omega[2] * r[1], omega[2] * r[0] - omega[0] * r[2],
+                                       omega[0] * r[1] - omega[1] * r[0])  # omega x r (np.cross is slow here)
         return Observation(self.time, q, v, position_link, np.array(quat_link), linear_link, omega)
 
     def step(self, commanded_torques: np.ndarray) -> np.ndarray:

@@ -29,11 +29,11 @@ class Constraint(NamedTuple):
 
 def _eom_rows(state: RobotState, layout: Layout, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows r of  M qdd + h - J_c^T lambda  as (G, h_r): value = G x + h_r (equals S tau)."""
-    G = np.zeros((len(rows), layout.n))
-    G[:, layout.qdd] = state.mass_matrix[np.ix_(rows, layout.active_v)]
+    G = np.empty((len(rows), layout.n))
+    G[:, layout.qdd] = state.mass_matrix.take(rows, axis=0).take(layout.active_v, axis=1)
     for side in SIDES:
-        G[:, layout.wrench(side)] = -state.jacobian_sole_local[side][:, rows].T
-    return G, state.nonlinear_effects[rows]
+        G[:, layout.wrench(side)] = -state.jacobian_sole_local[side].take(rows, axis=1).T
+    return G, state.nonlinear_effects.take(rows)
 
 
 def floating_base_dynamics(state: RobotState, layout: Layout) -> Constraint:

@@ -88,6 +88,7 @@ class WholeBodyController:
         self.fallback_decay = fallback_decay
         self._reg_qdd = tasks.weighted(tasks.acceleration_regularization(self.layout),
                                        weights.acceleration_regularization)
+        self._wrench_unit = {s: tasks.weighted(tasks.wrench_regularization(self.layout, s), 1.0) for s in SIDES}
         self._last_good: np.ndarray | None = None
         self._failures_in_a_row = 0
         self.workspace: QPWorkspace | None = None
@@ -114,9 +115,10 @@ class WholeBodyController:
         for side in SIDES:
             if request.in_contact[side]:
                 weight = w.wrench_regularization + w.force_distribution * share[side]
-                terms.append(tasks.weighted(tasks.wrench_regularization(L, side), weight))
+                terms.append(tasks.Objective(self._wrench_unit[side].H * weight, self._wrench_unit[side].c))
             else:
-                terms.append(tasks.weighted(tasks.wrench_regularization(L, side), w.wrench_regularization))
+                terms.append(tasks.Objective(self._wrench_unit[side].H * w.wrench_regularization,
+                                             self._wrench_unit[side].c))
                 target = request.acceleration_sole_local.get(side)
                 if target is not None:
                     terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, target), w.swing_foot))
@@ -124,8 +126,11 @@ class WholeBodyController:
             for side in SIDES:
                 if request.in_contact[side]:
                     terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, np.zeros(6)), w.relaxed_contact))
-        H = sum(t.H for t in terms)
-        c = sum(t.c for t in terms)
+        H = terms[0].H.copy()
+        c = terms[0].c.copy()
+        for term in terms[1:]:
+            H += term.H
+            c += term.c
         constraint = cons.stack([
             cons.floating_base_dynamics(state, L),
             *[cons.contact_acceleration(state, L, s, request.in_contact[s] and not relaxed) for s in SIDES],
