@@ -28,8 +28,10 @@ def main() -> None:
     args = parser.parse_args()
     print(f"controller tick, {args.seconds:g} s of recorded states each [ms]")
     print(f"{'run':22s} {'part':5s} {'mean':>7s} {'p50':>7s} {'p99':>7s}")
-    for name, experiment, overrides in (("stand", "stand.yaml", ()),
-                                        ("walk 0.3 m/s", "walk.yaml", ("controller.v_ref=[0.3,0]",))):
+    for name, experiment, overrides in (
+        ("stand", "stand.yaml", ()),
+        ("walk 0.3 m/s", "walk.yaml", ("controller.v_ref=[0.3,0]",)),
+    ):
         observations, exp = record_observations(str(ROOT / "experiments" / experiment), args.seconds, *overrides)
         times = replay(observations, exp)
         for part in ("mpc", "wbc", "tick"):

@@ -40,8 +40,10 @@ def main() -> None:
         observe_ms.append((t1 - t0) * 1e3)
         step_ms.append((t3 - t2) * 1e3)
     world.close()
-    for name, values in (("World.step (PyBullet step + torques + servos)", step_ms),
-                         ("World.observe (joint states + base pose/twist)", observe_ms)):
+    for name, values in (
+        ("World.step (PyBullet step + torques + servos)", step_ms),
+        ("World.observe (joint states + base pose/twist)", observe_ms),
+    ):
         v = np.array(values)
         print(f"{name:48s} mean {v.mean():.3f} ms  p50 {np.percentile(v, 50):.3f}  p99 {np.percentile(v, 99):.3f}")
 

@@ -45,8 +45,10 @@ def main() -> None:
     args = parser.parse_args()
     print(f"whole-body QP per tick [ms], {args.seconds:g} s of recorded states")
     print(f"{'run':16s} {'mean':>7s} {'p50':>7s} {'p99':>7s}  failures  OSQP iterations (mean)")
-    for name, experiment, overrides in (("stand", "stand.yaml", ()),
-                                        ("walk 0.3 m/s", "walk.yaml", ("controller.v_ref=[0.3,0]",))):
+    for name, experiment, overrides in (
+        ("stand", "stand.yaml", ()),
+        ("walk 0.3 m/s", "walk.yaml", ("controller.v_ref=[0.3,0]",)),
+    ):
         problems, exp = captured_problems(experiment, args.seconds, *overrides)
         wbc = WholeBodyController(RobotModel(), exp.world.friction)
         times, iterations, failures = [], [], 0

@@ -23,7 +23,9 @@ DIRECTIONS = {"front": (1, 0), "back": (-1, 0), "left": (0, 1), "right": (0, -1)
 
 def survives(direction: str, force: float, hold: float) -> bool:
     dx, dy = DIRECTIONS[direction]
-    push = f"perturbations.pushes=[{{start: 1.0, duration: {hold}, force: [{dx * force}, {dy * force}, 0], link: pelvis}}]"
+    push = (
+        f"perturbations.pushes=[{{start: 1.0, duration: {hold}, force: [{dx * force}, {dy * force}, 0], link: pelvis}}]"
+    )
     exp = load_experiment(ROOT / "experiments" / "stand_push.yaml", [push, f"duration={1.0 + hold + 2.0}"])
     summary = run_experiment(exp, recording=None)
     return not summary["fell"]

@@ -20,14 +20,46 @@ EXPERIMENTS = ROOT / "experiments"
 
 def test_run_stand_writes_the_summary_and_the_recording(tmp_path: Path) -> None:
     rrd, summary = tmp_path / "stand.rrd", tmp_path / "stand.json"
-    result = subprocess.run([sys.executable, "-m", "walkctl", "run", "experiments/stand.yaml", "--duration", "2",
-                             "--output", str(rrd), "--summary", str(summary), "--quiet"],
-                            cwd=ROOT, capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "walkctl",
+            "run",
+            "experiments/stand.yaml",
+            "--duration",
+            "2",
+            "--output",
+            str(rrd),
+            "--summary",
+            str(summary),
+            "--quiet",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     data = json.loads(summary.read_text())
-    for key in ("experiment", "fell", "fall_time", "fall_reason", "sim_time", "wall_time", "real_time_factor",
-                "distance", "mean_velocity", "steps_taken", "max_torque_ratio", "tick_ms", "mpc_ms", "wbc_ms",
-                "qp_failures", "recording"):
+    for key in (
+        "experiment",
+        "fell",
+        "fall_time",
+        "fall_reason",
+        "sim_time",
+        "wall_time",
+        "real_time_factor",
+        "distance",
+        "mean_velocity",
+        "steps_taken",
+        "max_torque_ratio",
+        "tick_ms",
+        "mpc_ms",
+        "wbc_ms",
+        "qp_failures",
+        "recording",
+    ):
         assert key in data
     assert data["fell"] is False and data["sim_time"] == pytest.approx(2.0)
     assert set(data["tick_ms"]) == {"mean", "p50", "p99"} and data["qp_failures"] == 0
@@ -48,14 +80,18 @@ def _run(name: str, *overrides: str, duration: float | None = None) -> dict:
 
 def test_stand_yields_to_a_50n_push_and_recovers() -> None:
     """Fig. 2: a constant 50 N push on the pelvis; the robot stays up (no fall, no QP failure)."""
-    summary = _run("stand_push", "perturbations.pushes=[{start: 0.5, duration: 2.0, force: [50, 0, 0], link: pelvis}]",
-                   duration=3.5)
+    summary = _run(
+        "stand_push",
+        "perturbations.pushes=[{start: 0.5, duration: 2.0, force: [50, 0, 0], link: pelvis}]",
+        duration=3.5,
+    )
     assert not summary["fell"] and summary["qp_failures"] == 0
 
 
 def test_a_large_push_topples_the_robot_and_the_fall_is_reported() -> None:
-    summary = _run("stand", "perturbations.pushes=[{start: 0.2, duration: 1.0, force: [0, 600, 0], link: utorso}]",
-                   duration=3.0)
+    summary = _run(
+        "stand", "perturbations.pushes=[{start: 0.2, duration: 1.0, force: [0, 600, 0], link: utorso}]", duration=3.0
+    )
     assert summary["fell"] and 0.2 < summary["fall_time"] < 3.0 and summary["fall_reason"]
 
 

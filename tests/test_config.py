@@ -16,8 +16,9 @@ STAND = ROOT / "experiments" / "stand.yaml"
 
 
 def walkctl(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "walkctl", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "walkctl", *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
 @pytest.mark.parametrize("path", EXPERIMENTS, ids=lambda p: p.stem)
@@ -29,8 +30,18 @@ def test_every_experiment_file_validates(path: Path) -> None:
 
 def test_spec_scenarios_exist() -> None:
     names = {p.stem for p in EXPERIMENTS}
-    assert {"stand", "stand_push", "walk", "stepping", "push", "delay", "noise", "model_error", "terrain",
-            "slope"} <= names
+    assert {
+        "stand",
+        "stand_push",
+        "walk",
+        "stepping",
+        "push",
+        "delay",
+        "noise",
+        "model_error",
+        "terrain",
+        "slope",
+    } <= names
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -39,20 +50,28 @@ def _write(tmp_path: Path, text: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize(("text", "expected"), [
-    ("name: x\nduration: 1\ncontroller: {v_reff: [0, 0]}\n", "controller.v_reff: unknown field"),
-    ("name: x\nduration: 1\ncontroller: {step_period: -0.5}\n", "controller.step_period: Input should be greater than 0 (given: -0.5)"),
-    ("name: x\nduration: ten\n", "duration: Input should be a valid number"),
-    ("name: x\nduration: 1\nworld: {friction: 3}\n", "world.friction: Input should be less than or equal to 1.5"),
-    ("name: x\nduration: 1\nworld: {timestep: 0.002}\n", "world.timestep: expected 0.001"),
-    ("name: x\nduration: 1\nworld: {terrain: {kind: hills}}\n", "world.terrain"),
-    ("name: x\nduration: 1\nrobot: {added_mass: {pelvs: 3}}\n", "robot.added_mass.pelvs: no such link"),
-    ("name: x\nduration: 1\nperturbations: {pushes: [{start: 0, duration: 1, force: [1, 0, 0], link: nose}]}\n",
-     "perturbations.pushes.0.link: no link 'nose'"),
-    ("name: x\nduration: 1\ncontroller: {mode: run}\n", "controller.mode: Input should be 'walk' or 'stand'"),
-    ("- a\n- b\n", "expected a mapping"),
-    ("name: x\nduration: [1,\n", "not valid YAML at line"),
-])
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("name: x\nduration: 1\ncontroller: {v_reff: [0, 0]}\n", "controller.v_reff: unknown field"),
+        (
+            "name: x\nduration: 1\ncontroller: {step_period: -0.5}\n",
+            "controller.step_period: Input should be greater than 0 (given: -0.5)",
+        ),
+        ("name: x\nduration: ten\n", "duration: Input should be a valid number"),
+        ("name: x\nduration: 1\nworld: {friction: 3}\n", "world.friction: Input should be less than or equal to 1.5"),
+        ("name: x\nduration: 1\nworld: {timestep: 0.002}\n", "world.timestep: expected 0.001"),
+        ("name: x\nduration: 1\nworld: {terrain: {kind: hills}}\n", "world.terrain"),
+        ("name: x\nduration: 1\nrobot: {added_mass: {pelvs: 3}}\n", "robot.added_mass.pelvs: no such link"),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{start: 0, duration: 1, force: [1, 0, 0], link: nose}]}\n",
+            "perturbations.pushes.0.link: no link 'nose'",
+        ),
+        ("name: x\nduration: 1\ncontroller: {mode: run}\n", "controller.mode: Input should be 'walk' or 'stand'"),
+        ("- a\n- b\n", "expected a mapping"),
+        ("name: x\nduration: [1,\n", "not valid YAML at line"),
+    ],
+)
 def test_invalid_files_name_the_field(tmp_path: Path, text: str, expected: str) -> None:
     with pytest.raises(ConfigError) as err:
         load_experiment(_write(tmp_path, text))
@@ -60,19 +79,24 @@ def test_invalid_files_name_the_field(tmp_path: Path, text: str, expected: str) 
 
 
 def test_set_overrides_with_list_indices() -> None:
-    exp = load_experiment(ROOT / "experiments" / "push.yaml", [
-        "controller.v_ref=[0.3,0]", "perturbations.pushes.0.force.1=60", "robot.added_mass.pelvis=3"])
+    exp = load_experiment(
+        ROOT / "experiments" / "push.yaml",
+        ["controller.v_ref=[0.3,0]", "perturbations.pushes.0.force.1=60", "robot.added_mass.pelvis=3"],
+    )
     assert exp.controller.v_ref == (0.3, 0.0)
     assert exp.perturbations.pushes[0].force == (0.0, 60.0, 0.0)
     assert exp.robot.added_mass == {"pelvis": 3.0}
 
 
-@pytest.mark.parametrize(("assignment", "expected"), [
-    ("controller.v_ref", "expected PATH=VALUE"),
-    ("perturbations.pushes.9.start=1", "index 9 out of range"),
-    ("perturbations.pushes.x.start=1", "expected an integer index"),
-    ("duration.x=1", "duration is a value"),
-])
+@pytest.mark.parametrize(
+    ("assignment", "expected"),
+    [
+        ("controller.v_ref", "expected PATH=VALUE"),
+        ("perturbations.pushes.9.start=1", "index 9 out of range"),
+        ("perturbations.pushes.x.start=1", "expected an integer index"),
+        ("duration.x=1", "duration is a value"),
+    ],
+)
 def test_bad_overrides(assignment: str, expected: str) -> None:
     tree = {"duration": 1.0, "perturbations": {"pushes": [{"start": 0}]}}
     with pytest.raises(ConfigError, match=expected):
@@ -84,12 +108,18 @@ def test_override_of_unknown_field_is_an_error() -> None:
         load_experiment(STAND, ["controller.v_reff=1"])
 
 
-@pytest.mark.parametrize(("args", "expected"), [
-    (["run", "experiments/stand.yaml", "--set", "controller.stepperiod=0.4"], "controller.stepperiod: unknown field"),
-    (["run", "experiments/stand.yaml", "--set", "controller.step_period=-0.5"], "controller.step_period"),
-    (["run", "experiments/nope.yaml"], "no such experiment file"),
-    (["validate", "BROKEN"], "not valid YAML"),
-])
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (
+            ["run", "experiments/stand.yaml", "--set", "controller.stepperiod=0.4"],
+            "controller.stepperiod: unknown field",
+        ),
+        (["run", "experiments/stand.yaml", "--set", "controller.step_period=-0.5"], "controller.step_period"),
+        (["run", "experiments/nope.yaml"], "no such experiment file"),
+        (["validate", "BROKEN"], "not valid YAML"),
+    ],
+)
 def test_cli_invalid_input_exits_2_without_traceback(tmp_path: Path, args: list[str], expected: str) -> None:
     if args[-1] == "BROKEN":
         args = [*args[:-1], str(_write(tmp_path, "name: x\n  duration: 1\n bad"))]

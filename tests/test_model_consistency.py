@@ -32,9 +32,12 @@ def fixed_base(model: RobotModel):
         if info[2] == p.JOINT_REVOLUTE:
             index[info[1].decode()] = (i, info[3] - 7)  # (joint index, dof index in PyBullet's order)
     # PyBullet reports a fixed base's mass as 0: read link masses from a free copy
-    free = p.loadURDF(str(model.urdf_path), basePosition=[0, 0, 50], flags=p.URDF_USE_INERTIA_FROM_FILE,
-                      physicsClientId=cid)
-    masses = [p.getDynamicsInfo(free, i, physicsClientId=cid)[0] for i in range(-1, p.getNumJoints(free, physicsClientId=cid))]
+    free = p.loadURDF(
+        str(model.urdf_path), basePosition=[0, 0, 50], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid
+    )
+    masses = [
+        p.getDynamicsInfo(free, i, physicsClientId=cid)[0] for i in range(-1, p.getNumJoints(free, physicsClientId=cid))
+    ]
     yield cid, body, index, np.array(masses)
     p.disconnect(cid)
 
@@ -85,15 +88,21 @@ def test_mass_matrix_gravity_com_and_soles(model: RobotModel, fixed_base, seed: 
     links = range(-1, p.getNumJoints(body, physicsClientId=cid))
     weighted = np.zeros(3)
     for i, m in zip(links, masses, strict=True):
-        pos = (p.getBasePositionAndOrientation(body, physicsClientId=cid)[0] if i == -1
-               else p.getLinkState(body, i, computeForwardKinematics=True, physicsClientId=cid)[0])
+        pos = (
+            p.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
+            if i == -1
+            else p.getLinkState(body, i, computeForwardKinematics=True, physicsClientId=cid)[0]
+        )
         weighted += m * np.array(pos)
     assert _rel(weighted / model.total_mass, com) < RTOL
 
     soles = model.sole_positions(q)
     for side in SIDES:
-        link = next(i for i in range(p.getNumJoints(body, physicsClientId=cid))
-                    if p.getJointInfo(body, i, physicsClientId=cid)[12].decode() == f"{SIDE_PREFIX[side]}_foot")
+        link = next(
+            i
+            for i in range(p.getNumJoints(body, physicsClientId=cid))
+            if p.getJointInfo(body, i, physicsClientId=cid)[12].decode() == f"{SIDE_PREFIX[side]}_foot"
+        )
         state = p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=cid)
         sole = np.array(state[4]) + np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3) @ SOLE_CENTER_IN_FOOT
         assert _rel(sole, soles[side]) < RTOL
@@ -119,8 +128,9 @@ def test_base_pose_and_twist_conversion(model: RobotModel) -> None:
         for name, link in world.link_index.items():
             if link == -1:
                 continue
-            state = p.getLinkState(body, link, computeLinkVelocity=True, computeForwardKinematics=True,
-                                   physicsClientId=cid)
+            state = p.getLinkState(
+                body, link, computeLinkVelocity=True, computeForwardKinematics=True, physicsClientId=cid
+            )
             fid = model.model.getFrameId(name)
             placement = model.data.oMf[fid]
             np.testing.assert_allclose(placement.translation, state[4], atol=1e-6)

@@ -68,7 +68,7 @@ def test_delay_shifts_what_the_controller_sees_by_k_ticks(ticks: int) -> None:
 def test_sensor_noise_has_the_requested_standard_deviation() -> None:
     noise = SensorNoise(1.8, 9.9, np.random.default_rng(0))
     errors_q, errors_v, angles = [], [], []
-    for k in range(4000):
+    for _ in range(4000):
         obs = _obs(0)
         noisy = noise.apply(obs)
         errors_q.append(noisy.joint_positions - obs.joint_positions)
@@ -98,8 +98,10 @@ def test_torque_noise_and_effort_limits_on_applied_torques(model: RobotModel) ->
 def test_added_mass_is_in_the_simulator_only(model: RobotModel) -> None:
     world = _world(model, added_mass={"pelvis": 3.0, "l_foot": 2.0})
     try:
-        masses = [p.getDynamicsInfo(world.robot, i, physicsClientId=world.client)[0]
-                  for i in range(-1, p.getNumJoints(world.robot, physicsClientId=world.client))]
+        masses = [
+            p.getDynamicsInfo(world.robot, i, physicsClientId=world.client)[0]
+            for i in range(-1, p.getNumJoints(world.robot, physicsClientId=world.client))
+        ]
         assert sum(masses) == pytest.approx(model.total_mass + 5.0)
         assert RobotModel().total_mass == pytest.approx(model.total_mass)
     finally:
@@ -127,8 +129,12 @@ def _ray_height(world: World, x: float, y: float) -> float:
 
 
 def test_rough_terrain_amplitude_and_simulated_heights(model: RobotModel) -> None:
-    world = _world(model, terrain=TerrainSpec(kind="rough", amplitude=0.09, wavelength=2.0, seed=3),
-                   extent_x=(-3.0, 6.0), extent_y=(-3.0, 3.0))
+    world = _world(
+        model,
+        terrain=TerrainSpec(kind="rough", amplitude=0.09, wavelength=2.0, seed=3),
+        extent_x=(-3.0, 6.0),
+        extent_y=(-3.0, 3.0),
+    )
     try:
         grid = world.height_grid
         assert grid.heights.max() - grid.heights.min() == pytest.approx(0.09)
@@ -150,8 +156,12 @@ def test_slope_grows_by_increment_every_distance(model: RobotModel) -> None:
     assert at[4.5] == pytest.approx(math.degrees(0.04), abs=0.01)
     assert at[7.5] == pytest.approx(math.degrees(0.06), abs=0.01)
     assert at[13.5] == pytest.approx(4.6, abs=0.01) and at[25.0] == pytest.approx(4.6, abs=0.01)
-    world = _world(model, terrain=TerrainSpec(kind="slope", start=start, increment=inc, every=every, max=top),
-                   extent_x=(-3.0, 30.0), extent_y=(-2.0, 2.0))
+    world = _world(
+        model,
+        terrain=TerrainSpec(kind="slope", start=start, increment=inc, every=every, max=top),
+        extent_x=(-3.0, 30.0),
+        extent_y=(-2.0, 2.0),
+    )
     try:
         for xi in (0.0, 3.0, 8.0, 20.0):
             assert _ray_height(world, xi, 1.5) == pytest.approx(world.ground_height(xi, 1.5), abs=2e-3)

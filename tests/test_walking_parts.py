@@ -33,8 +33,17 @@ def test_lipm_closed_form_matches_numerical_integration(duration: float) -> None
     assert closed[0] == pytest.approx(eq8)
 
 
-def _simulate(v_ref: tuple[float, float], seconds: float = 12.0, d: float = 0.25, replan_every: int = 10,
-              com=(0.0, 0.0), vel=(0.0, 0.0), stance=(0.0, 0.09), left: bool = True, in_step: float = 0.25):
+def _simulate(
+    v_ref: tuple[float, float],
+    seconds: float = 12.0,
+    d: float = 0.25,
+    replan_every: int = 10,
+    com=(0.0, 0.0),
+    vel=(0.0, 0.0),
+    stance=(0.0, 0.09),
+    left: bool = True,
+    in_step: float = 0.25,
+):
     """The MPC closing the loop on an ideal LIPM (footsteps land where planned), re-planning
     every ``replan_every`` ms to keep the test fast. Returns (t, x, y) history, footsteps and
     the final CoM velocity."""
@@ -59,7 +68,7 @@ def _simulate(v_ref: tuple[float, float], seconds: float = 12.0, d: float = 0.25
 @pytest.mark.parametrize("v_ref", [(0.0, 0.0), (0.3, 0.0), (-0.2, 0.0), (0.0, 0.1)])
 def test_mpc_reaches_v_ref_and_keeps_the_feet_apart(v_ref: tuple[float, float]) -> None:
     history, steps, _ = _simulate(v_ref)
-    half = history[len(history) // 2:]
+    half = history[len(history) // 2 :]
     mean_velocity = (half[-1, 1:] - half[0, 1:]) / (half[-1, 0] - half[0, 0])
     np.testing.assert_allclose(mean_velocity, v_ref, atol=0.01)
     gaps = np.diff(steps[:, 1])
@@ -71,8 +80,9 @@ def test_mpc_recovers_from_a_lateral_velocity_kick() -> None:
     """A sideways velocity away from the stance foot (a push): a wide step catches it, then the
     gait returns to its normal width. (A kick whose divergent component would land beyond the
     widest step plus the no-crossing rule is not capturable by any footstep plan.)"""
-    _, steps, vel = _simulate((0.0, 0.0), seconds=6.0, com=(0.0, 0.05), vel=(0.0, -0.15), stance=(0.0, 0.1),
-                              in_step=0.0)
+    _, steps, vel = _simulate(
+        (0.0, 0.0), seconds=6.0, com=(0.0, 0.05), vel=(0.0, -0.15), stance=(0.0, 0.1), in_step=0.0
+    )
     gaps = np.abs(np.diff(np.array(steps)[:, 1]))
     assert gaps[0] > 0.35, "the first step is a wide, catching step"
     assert np.all(np.abs(gaps[-4:] - gaps[-1]) < 0.02) and gaps[-1] < 0.3, "back to a regular gait"
@@ -82,8 +92,15 @@ def test_mpc_recovers_from_a_lateral_velocity_kick() -> None:
 def test_mpc_pins_the_next_step_when_asked() -> None:
     mpc = FootstepMPC(5, 0.5, 1.05, 0.25)
     pinned = np.array([0.12, -0.17])
-    plan = mpc.plan(np.array([0.0, 0.0]), np.array([0.2, 0.1]), np.array([0.0, 0.1]), 0.05, True,
-                    np.array([0.3, 0.0]), fixed_next=pinned)
+    plan = mpc.plan(
+        np.array([0.0, 0.0]),
+        np.array([0.2, 0.1]),
+        np.array([0.0, 0.1]),
+        0.05,
+        True,
+        np.array([0.3, 0.0]),
+        fixed_next=pinned,
+    )
     np.testing.assert_allclose(plan.footsteps[0], pinned, atol=1e-4)
 
 

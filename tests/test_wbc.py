@@ -61,8 +61,10 @@ def test_cop_is_inside_the_foot(model: RobotModel) -> None:
     state = _state(model, 5)
     wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
     # a large sideways CoM acceleration in single support drives the CoP to the foot's edge
-    result = wbc.solve(state, WbcRequest({"left": True, "right": False}, np.array([0.0, 3.0, 0.0]), np.zeros(3),
-                                         {"right": np.zeros(6)}))
+    result = wbc.solve(
+        state,
+        WbcRequest({"left": True, "right": False}, np.array([0.0, 3.0, 0.0]), np.zeros(3), {"right": np.zeros(6)}),
+    )
     fx, fy, fz, tx, ty, tz = result.wrench_sole_local["left"]
     cop = np.array([-ty / fz, tx / fz])
     assert abs(cop[0]) <= FOOT_LENGTH / 2 + 1e-6 and abs(cop[1]) <= FOOT_WIDTH / 2 + 1e-6
@@ -72,8 +74,9 @@ def test_infeasible_request_gives_a_bounded_valid_answer(model: RobotModel) -> N
     state = _state(model, 1)
     wbc = WholeBodyController(model, friction=1.0)
     for acc in (np.array([50.0, 0, 0]), np.array([0, 0, 50.0]), np.array([0, 0, -50.0]), np.full(3, 1e6)):
-        result = wbc.solve(state, WbcRequest({"left": True, "right": False}, acc, np.full(3, 100.0),
-                                             {"right": np.full(6, 1e3)}))
+        result = wbc.solve(
+            state, WbcRequest({"left": True, "right": False}, acc, np.full(3, 100.0), {"right": np.full(6, 1e3)})
+        )
         assert np.all(np.isfinite(result.torques))
         assert np.all(np.abs(result.torques) <= model.effort_limit)
 
@@ -150,8 +153,9 @@ def test_sole_jacobian_and_bias_against_finite_differences(model: RobotModel, se
         np.testing.assert_allclose(state.bias_sole_local[side][:3], rotation.T @ acceleration_world, atol=2e-4)
         h2 = 1e-3
         omega = [pin.log3(pose(t + h2 / 2).rotation @ pose(t - h2 / 2).rotation.T) / h2 for t in (-h2, h2)]
-        np.testing.assert_allclose(state.bias_sole_local[side][3:], rotation.T @ (omega[1] - omega[0]) / (2 * h2),
-                                   atol=2e-3)
+        np.testing.assert_allclose(
+            state.bias_sole_local[side][3:], rotation.T @ (omega[1] - omega[0]) / (2 * h2), atol=2e-3
+        )
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -16,8 +16,12 @@ import typer
 from walkctl import WalkctlError
 from walkctl.config import ConfigError, Experiment, experiment_to_yaml, load_experiment
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Run humanoid walking experiments (Faraji et al. 2014, Atlas v3) and record them.")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Run humanoid walking experiments (Faraji et al. 2014, Atlas v3) and record them.",
+)
 
 EXIT_OK, EXIT_FELL, EXIT_INVALID = 0, 1, 2
 
@@ -39,8 +43,10 @@ def _load(path: Path, overrides: list[str] | None, duration: float | None = None
 
 
 @app.command()
-def validate(experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
-             set_: Annotated[list[str] | None, typer.Option("--set", help="override PATH=VALUE")] = None) -> None:
+def validate(
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override PATH=VALUE")] = None,
+) -> None:
     """Parse and check an experiment file; print the resolved experiment."""
     exp = _load(experiment, set_)
     typer.echo(experiment_to_yaml(exp), nl=False)
@@ -97,16 +103,22 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
             from walkctl.record.urdf_shapes import load_link_shapes
 
             recording.parent.mkdir(parents=True, exist_ok=True)
-            recorder = RerunRecorder(recording, link_names=world.link_names,
-                                     link_shapes=load_link_shapes(model.urdf_path),
-                                     leg_joint_names=list(LEG_JOINT_NAMES), experiment_name=exp.name,
-                                     flush_every=1000, write_footer=False)
+            recorder = RerunRecorder(
+                recording,
+                link_names=world.link_names,
+                link_shapes=load_link_shapes(model.urdf_path),
+                leg_joint_names=list(LEG_JOINT_NAMES),
+                experiment_name=exp.name,
+                flush_every=1000,
+                write_footer=False,
+            )
             if world.height_grid is not None:
                 recorder.log_terrain(*world.height_grid.mesh())
             else:
                 s = 50.0
-                recorder.log_terrain(np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float),
-                                     np.array([[0, 1, 2], [0, 2, 3]]))
+                recorder.log_terrain(
+                    np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float), np.array([[0, 1, 2], [0, 2, 3]])
+                )
             sampler = _Sampler(model)
 
         loop = ClosedLoop(exp, model, world, controller, recorder, sampler)
@@ -150,11 +162,19 @@ class _Sampler:
         pin.centerOfMass(self.model.model, self.model.data, q, v)
         pushes = world.push_arrows()
         return TickSample(
-            time=world.time, link_positions_in_world=self._poses[0], link_quaternions_xyzw_in_world=self._poses[1],
-            com_position_in_world=self.model.data.com[0].copy(), com_velocity_in_world=self.model.data.vcom[0].copy(),
-            v_ref=out.v_ref, leg_torques=out.torques[leg_index], mpc_ms=out.mpc_ms, wbc_ms=out.wbc_ms,
-            planned_footsteps_in_world=out.planned_footsteps_in_world, swing_arc_in_world=self._arc,
-            push=pushes[0] if pushes else None)
+            time=world.time,
+            link_positions_in_world=self._poses[0],
+            link_quaternions_xyzw_in_world=self._poses[1],
+            com_position_in_world=self.model.data.com[0].copy(),
+            com_velocity_in_world=self.model.data.vcom[0].copy(),
+            v_ref=out.v_ref,
+            leg_torques=out.torques[leg_index],
+            mpc_ms=out.mpc_ms,
+            wbc_ms=out.wbc_ms,
+            planned_footsteps_in_world=out.planned_footsteps_in_world,
+            swing_arc_in_world=self._arc,
+            push=pushes[0] if pushes else None,
+        )
 
 
 class _progress_bar:  # noqa: N801 - used like a function
@@ -165,9 +185,14 @@ class _progress_bar:  # noqa: N801 - used like a function
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
         self.progress = Progress(
-            TextColumn("[bold]sim"), BarColumn(), TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
-            TextColumn("RTF {task.fields[rtf]:.2f}"), TimeElapsedColumn(),
-            console=Console(stderr=True), transient=True)
+            TextColumn("[bold]sim"),
+            BarColumn(),
+            TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+            TextColumn("RTF {task.fields[rtf]:.2f}"),
+            TimeElapsedColumn(),
+            console=Console(stderr=True),
+            transient=True,
+        )
         self.task = self.progress.add_task("sim", total=total, rtf=0.0)
         self.progress.start()
 

@@ -72,11 +72,20 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
     reach = max(20.0, vx * exp.duration * 1.5 + 10.0)
     pushes = tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes)
     return WorldSpec(
-        urdf_path=model.urdf_path, timestep=exp.world.timestep, friction=exp.world.friction, terrain=terrain,
-        extent_x=(-min(reach, 20.0) if exp.controller.v_ref[0] < 0 else -5.0, reach), extent_y=(-6.0, 6.0),
-        added_mass=dict(exp.robot.added_mass), link_length=dict(exp.robot.link_length), pushes=pushes,
-        torque_noise_nm=exp.perturbations.noise.torque_nm, seed=exp.seed,
-        servo_gains=upper_body_servo_gains(model.joint_names), gui=gui)
+        urdf_path=model.urdf_path,
+        timestep=exp.world.timestep,
+        friction=exp.world.friction,
+        terrain=terrain,
+        extent_x=(-min(reach, 20.0) if exp.controller.v_ref[0] < 0 else -5.0, reach),
+        extent_y=(-6.0, 6.0),
+        added_mass=dict(exp.robot.added_mass),
+        link_length=dict(exp.robot.link_length),
+        pushes=pushes,
+        torque_noise_nm=exp.perturbations.noise.torque_nm,
+        seed=exp.seed,
+        servo_gains=upper_body_servo_gains(model.joint_names),
+        gui=gui,
+    )
 
 
 @dataclass
@@ -122,14 +131,22 @@ def detect_fall(world: World, obs: Observation) -> str | None:
 class ClosedLoop:
     """Runs one experiment: world + controller (+ recorder) at 1 kHz."""
 
-    def __init__(self, exp: Experiment, model: RobotModel, world: World, controller: Controller,
-                 recorder: Recorder | None = None, recorder_sample: Callable[..., Any] | None = None) -> None:
+    def __init__(
+        self,
+        exp: Experiment,
+        model: RobotModel,
+        world: World,
+        controller: Controller,
+        recorder: Recorder | None = None,
+        recorder_sample: Callable[..., Any] | None = None,
+    ) -> None:
         self.exp, self.model, self.world, self.controller = exp, model, world, controller
         self.recorder = recorder
         self.recorder_sample = recorder_sample
         noise = exp.perturbations.noise
-        self.noise = SensorNoise(noise.position_deg, noise.velocity_deg_s,
-                                 np.random.default_rng(np.random.SeedSequence([exp.seed, 0x5E])))
+        self.noise = SensorNoise(
+            noise.position_deg, noise.velocity_deg_s, np.random.default_rng(np.random.SeedSequence([exp.seed, 0x5E]))
+        )
         self.delay = DelayLine(delay_ticks(exp.perturbations.delay, exp.world.timestep))
         self.effort_limit = model.effort_limit
         self.leg_index = np.array([model.joint_names.index(n) for n in LEG_JOINT_NAMES])
@@ -166,8 +183,9 @@ class ClosedLoop:
                 for i, push in enumerate(exp.perturbations.pushes):
                     if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
                         pushes_seen.add(i)
-                        self.recorder.event(obs_true.time, f"push {i}: {list(push.force)} N on {push.link} "
-                                            f"for {push.duration} s")
+                        self.recorder.event(
+                            obs_true.time, f"push {i}: {list(push.force)} N on {push.link} for {push.duration} s"
+                        )
             # the world works in the model's joint order (it was built with model.joint_names)
             world.step(out.torques)
             if self.recorder is not None and self.recorder_sample is not None:

@@ -18,8 +18,13 @@ from walkctl.robot.state import Observation
 
 #: Upper-body joints are held still by the robot's on-board joint servo (the paper's Eq. 1
 #: PID with fixed q_des); the controller adds gravity compensation. name prefix -> (kp, kd).
-UPPER_BODY_SERVO_GAINS = {"back_": (3000.0, 60.0), "neck_": (20.0, 0.5), "_arm_sh": (400.0, 8.0),
-                          "_arm_el": (200.0, 4.0), "_arm_wr": (50.0, 1.0)}
+UPPER_BODY_SERVO_GAINS = {
+    "back_": (3000.0, 60.0),
+    "neck_": (20.0, 0.5),
+    "_arm_sh": (400.0, 8.0),
+    "_arm_el": (200.0, 4.0),
+    "_arm_wr": (50.0, 1.0),
+}
 
 
 def upper_body_servo_gains(joint_names: list[str]) -> dict[str, tuple[float, float]]:
@@ -72,8 +77,9 @@ class StandPlaceholder:
         pin.framesForwardKinematics(m, d, q)
         gravity = pin.computeGeneralizedGravity(m, d, q)
         for i, side in enumerate(SIDES):
-            self._jacobian[6 * i: 6 * i + 6] = pin.getFrameJacobian(
-                m, d, self.model.sole_frame_id[side], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            self._jacobian[6 * i : 6 * i + 6] = pin.getFrameJacobian(
+                m, d, self.model.sole_frame_id[side], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
         jc = self._jacobian
         wrenches = np.linalg.lstsq(jc[:, :6].T, gravity[:6], rcond=None)[0]
         tau = gravity[6:] - jc[:, 6:].T @ wrenches

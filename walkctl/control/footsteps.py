@@ -61,8 +61,15 @@ class FootstepMPC:
     Per axis: z = [p_1..p_N, c_1..c_{N+1}, cdot_1..cdot_{N+1}]; the two axes are stacked.
     """
 
-    def __init__(self, horizon: int, step_period: float, com_height: float, foot_separation: float,
-                 limits: FootstepLimits = FootstepLimits(), weights: FootstepWeights = FootstepWeights()) -> None:
+    def __init__(
+        self,
+        horizon: int,
+        step_period: float,
+        com_height: float,
+        foot_separation: float,
+        limits: FootstepLimits = FootstepLimits(),
+        weights: FootstepWeights = FootstepWeights(),
+    ) -> None:
         self.N, self.T, self.z0, self.d = horizon, step_period, com_height, foot_separation
         self.limits, self.weights = limits, weights
         N = horizon
@@ -92,9 +99,9 @@ class FootstepMPC:
         C[1, self._cd[0]] = 1.0
         for i in range(N):
             r = 2 + 2 * i
-            C[r:r + 2, [self._c[i + 1], self._cd[i + 1]]] = np.eye(2)
-            C[r:r + 2, [self._c[i], self._cd[i]]] -= A
-            C[r:r + 2, self._p[i]] -= B
+            C[r : r + 2, [self._c[i + 1], self._cd[i + 1]]] = np.eye(2)
+            C[r : r + 2, [self._c[i], self._cd[i]]] -= A
+            C[r : r + 2, self._p[i]] -= B
         for i in range(N):
             C[2 + 2 * N + i, self._p[i]] = 1.0
             if i > 0:
@@ -114,10 +121,18 @@ class FootstepMPC:
         self._q = np.zeros(2 * n)
         self._lower = np.zeros(2 * rows)
         self._upper = np.zeros(2 * rows)
-        self._lower[2 + 2 * N:rows], self._upper[2 + 2 * N:rows] = -limits.backward, limits.forward
+        self._lower[2 + 2 * N : rows], self._upper[2 + 2 * N : rows] = -limits.backward, limits.forward
 
-    def plan(self, com_position: np.ndarray, com_velocity: np.ndarray, stance: np.ndarray, remaining: float,
-             stance_is_left: bool, v_ref: np.ndarray, fixed_next: np.ndarray | None = None) -> FootstepPlan:
+    def plan(
+        self,
+        com_position: np.ndarray,
+        com_velocity: np.ndarray,
+        stance: np.ndarray,
+        remaining: float,
+        stance_is_left: bool,
+        v_ref: np.ndarray,
+        fixed_next: np.ndarray | None = None,
+    ) -> FootstepPlan:
         """Footsteps P[1..N] for the CoM state now (x, y and their rates, world), the stance
         sole centre P[0] and the time left in this step [s]. ``fixed_next`` pins P[1] (the swing
         foot is about to land there) while P[2..N] are still re-planned."""
@@ -131,14 +146,14 @@ class FootstepMPC:
         p_des[:, 1] += self._odd * self.d * k
         q, lower, upper = self._q, self._lower, self._upper
         for axis in range(2):
-            qa = q[axis * n:(axis + 1) * n]
+            qa = q[axis * n : (axis + 1) * n]
             qa[:] = self._q_velocity * v_ref[axis]
             qa[self._p] += -2 * w.placement * p_des[:, axis]
-            la, ua = lower[axis * m:(axis + 1) * m], upper[axis * m:(axis + 1) * m]
+            la, ua = lower[axis * m : (axis + 1) * m], upper[axis * m : (axis + 1) * m]
             la[:2] = ua[:2] = s1[:, axis]
         lim = self.limits
         side = k * self._alternate  # +1: step i lands left of the previous foot
-        y_lo, y_hi = lower[m + 2 + 2 * N:], upper[m + 2 + 2 * N:]
+        y_lo, y_hi = lower[m + 2 + 2 * N :], upper[m + 2 + 2 * N :]
         y_lo[:] = np.where(side > 0, lim.min_width, -lim.max_width)
         y_hi[:] = np.where(side > 0, lim.max_width, -lim.min_width)
         for axis in range(2):
@@ -149,13 +164,24 @@ class FootstepMPC:
                 lower[row] = upper[row] = fixed_next[axis]
         if self._solver is None:
             self._solver = osqp.OSQP()
-            self._solver.setup(self._H, q, self._C, lower, upper, verbose=False, eps_abs=1e-5, eps_rel=1e-5,
-                               polishing=False, warm_starting=True, max_iter=400)
+            self._solver.setup(
+                self._H,
+                q,
+                self._C,
+                lower,
+                upper,
+                verbose=False,
+                eps_abs=1e-5,
+                eps_rel=1e-5,
+                polishing=False,
+                warm_starting=True,
+                max_iter=400,
+            )
             self._fast = FastOSQP(self._solver)
         else:
             self._fast.update(q=q, l=lower, u=upper)
         # reset the x reach rows for the next tick (they were offset by the stance in place)
-        lower[2 + 2 * N:m], upper[2 + 2 * N:m] = -lim.backward, lim.forward
+        lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
         status, _, _, x = self._fast.solve()
         solved = status in (1, 2)
         usable = x is not None and status in (1, 2, 7) and np.all(np.isfinite(x))

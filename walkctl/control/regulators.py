@@ -18,8 +18,14 @@ class PDGains:
         return cls(kp, 2.0 * damping_ratio * float(np.sqrt(kp)))
 
 
-def position_pd(gains: PDGains, position: np.ndarray, velocity: np.ndarray, target: np.ndarray,
-                target_velocity: np.ndarray | None = None, feedforward: np.ndarray | None = None) -> np.ndarray:
+def position_pd(
+    gains: PDGains,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    target: np.ndarray,
+    target_velocity: np.ndarray | None = None,
+    feedforward: np.ndarray | None = None,
+) -> np.ndarray:
     """xdd = xdd_ff + kp (x* - x) + kd (xd* - xd)."""
     acc = gains.kp * (target - position) - gains.kd * velocity
     if target_velocity is not None:
@@ -29,8 +35,12 @@ def position_pd(gains: PDGains, position: np.ndarray, velocity: np.ndarray, targ
     return acc
 
 
-def orientation_pd(gains: PDGains, rotation: np.ndarray, angular_velocity: np.ndarray, target: np.ndarray,
-                   ) -> np.ndarray:
+def orientation_pd(
+    gains: PDGains,
+    rotation: np.ndarray,
+    angular_velocity: np.ndarray,
+    target: np.ndarray,
+) -> np.ndarray:
     """omega-dot (world frame) from the rotation error log(R* R^T) and the angular velocity."""
     error = pin.log3(target @ rotation.T)
     return gains.kp * error - gains.kd * angular_velocity
@@ -70,11 +80,13 @@ class SpeedRegulator:
     def reset(self, time: float, position_com_xy: np.ndarray) -> None:
         self._start = (time, np.asarray(position_com_xy, float).copy())
 
-    def update(self, time: float, position_com_xy: np.ndarray, measured_average_velocity: np.ndarray,
-               step_period: float) -> None:
+    def update(
+        self, time: float, position_com_xy: np.ndarray, measured_average_velocity: np.ndarray, step_period: float
+    ) -> None:
         error = self.v_ref - measured_average_velocity
-        self._integral = np.clip(self._integral + error * step_period, -self.limit / max(self.ki, 1e-9),
-                                 self.limit / max(self.ki, 1e-9))
+        self._integral = np.clip(
+            self._integral + error * step_period, -self.limit / max(self.ki, 1e-9), self.limit / max(self.ki, 1e-9)
+        )
         offset = self.kp * error + self.kd * (error - self._previous_error) / step_period + self.ki * self._integral
         self._previous_error = error
         if self.position_feedback and self._start is not None:

@@ -42,10 +42,12 @@ class StandController:
             soles = [state.transform_sole_to_world[s].translation for s in SIDES]
             self._com_target = np.array([*(soles[0][:2] + soles[1][:2]) / 2, state.position_com_in_world[2]])
             self._torso_target = yaw_rotation(state.rotation_base_to_world)
-        com_acc = position_pd(self.gains.com, state.position_com_in_world, state.velocity_com_in_world,
-                              self._com_target)
-        torso_acc = orientation_pd(self.gains.torso, state.rotation_base_to_world,
-                                   state.angular_velocity_base_in_world, self._torso_target)
+        com_acc = position_pd(
+            self.gains.com, state.position_com_in_world, state.velocity_com_in_world, self._com_target
+        )
+        torso_acc = orientation_pd(
+            self.gains.torso, state.rotation_base_to_world, state.angular_velocity_base_in_world, self._torso_target
+        )
         result = self.wbc.solve(state, WbcRequest(dict.fromkeys(SIDES, True), com_acc, torso_acc))
         ms = (time.perf_counter() - start) * 1e3
         return ControlOutput(torques=result.torques, wbc_ms=ms, qp_failed=not result.solved)

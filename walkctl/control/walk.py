@@ -49,8 +49,14 @@ class _Step:
 
 
 class WalkController:
-    def __init__(self, model: RobotModel, wbc: WholeBodyController, config: ControllerConfig, timestep: float,
-                 gains: WalkGains = WalkGains()) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        wbc: WholeBodyController,
+        config: ControllerConfig,
+        timestep: float,
+        gains: WalkGains = WalkGains(),
+    ) -> None:
         self.model, self.wbc, self.config, self.dt, self.gains = model, wbc, config, timestep, gains
         self.gait = Gait(config.step_period)
         self.mpc = FootstepMPC(config.horizon, config.step_period, config.com_height, config.foot_separation)
@@ -69,13 +75,15 @@ class WalkController:
         return state.transform_sole_to_world[side].translation.copy()
 
     def _upright_torso(self, state: RobotState) -> np.ndarray:
-        return orientation_pd(self.gains.torso, state.rotation_base_to_world, state.angular_velocity_base_in_world,
-                              self._heading)
+        return orientation_pd(
+            self.gains.torso, state.rotation_base_to_world, state.angular_velocity_base_in_world, self._heading
+        )
 
     def _double_support(self, state: RobotState, com_target_xy: np.ndarray) -> WbcRequest:
         target = np.array([*com_target_xy, self._ground_z + self.config.com_height])
-        com = position_pd(self.gains.com_double_support, state.position_com_in_world, state.velocity_com_in_world,
-                          target)
+        com = position_pd(
+            self.gains.com_double_support, state.position_com_in_world, state.velocity_com_in_world, target
+        )
         return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
 
     def _apex_target(self, state: RobotState) -> np.ndarray:
@@ -134,15 +142,25 @@ class WalkController:
                 self._step = self._begin_step(state, phase.step, phase.stance, now)
             step = self._step
             t_mpc = time.perf_counter()
-            ramp = min(1.0, self.gains.v_ref_rate * (now - self.gait.walk_start)
-                       / max(float(np.max(np.abs(self.config.v_ref))), 1e-6))
+            ramp = min(
+                1.0,
+                self.gains.v_ref_rate
+                * (now - self.gait.walk_start)
+                / max(float(np.max(np.abs(self.config.v_ref))), 1e-6),
+            )
             self._v_command = self.speed.command * ramp
             # near touchdown the swing foot cannot follow a moving target: pin P[1] and keep
             # re-planning the steps after it
             frozen = step.arc.target_in_world[:2] if phase.remaining < self.gains.freeze_before_touchdown else None
-            plan = self.mpc.plan(state.position_com_in_world[:2], state.velocity_com_in_world[:2],
-                                 step.stance_sole_in_world[:2], phase.remaining, step.stance == "left",
-                                 self._v_command, fixed_next=frozen)
+            plan = self.mpc.plan(
+                state.position_com_in_world[:2],
+                state.velocity_com_in_world[:2],
+                step.stance_sole_in_world[:2],
+                phase.remaining,
+                step.stance == "left",
+                self._v_command,
+                fixed_next=frozen,
+            )
             mpc_ms = (time.perf_counter() - t_mpc) * 1e3
             self._plan = plan
             step.arc.target_in_world[:2] = plan.footsteps[0]
@@ -151,10 +169,16 @@ class WalkController:
             request = self._single_support(state, step, phase.time_in_mode)
         result = self.wbc.solve(state, request)
         total_ms = (time.perf_counter() - start) * 1e3
-        return ControlOutput(torques=result.torques, mpc_ms=mpc_ms, wbc_ms=total_ms - mpc_ms,
-                             qp_failed=not result.solved, v_ref=self._v_command.copy(),
-                             planned_footsteps_in_world=planned,
-                             swing_arc=self._step.arc if self._step is not None else None, touchdown=touchdown)
+        return ControlOutput(
+            torques=result.torques,
+            mpc_ms=mpc_ms,
+            wbc_ms=total_ms - mpc_ms,
+            qp_failed=not result.solved,
+            v_ref=self._v_command.copy(),
+            planned_footsteps_in_world=planned,
+            swing_arc=self._step.arc if self._step is not None else None,
+            touchdown=touchdown,
+        )
 
     def _single_support(self, state: RobotState, step: _Step, time_in_step: float) -> WbcRequest:
         g, cfg = self.gains, self.config
@@ -162,8 +186,9 @@ class WalkController:
         # Eq. 5 about the stance foot in the plane; the height by PD to z0 above the stance sole
         com_xy = lipm_acceleration(state.position_com_in_world[:2], step.stance_sole_in_world[:2], cfg.com_height)
         z_target = step.stance_sole_in_world[2] + cfg.com_height
-        com_z = position_pd(g.com_height, state.position_com_in_world[2:], state.velocity_com_in_world[2:],
-                            np.array([z_target]))
+        com_z = position_pd(
+            g.com_height, state.position_com_in_world[2:], state.velocity_com_in_world[2:], np.array([z_target])
+        )
         com = np.array([com_xy[0], com_xy[1], com_z[0]])
         # swing foot: arc reference + PD, expressed in the sole frame for the QP
         position, velocity, feedforward = step.arc.reference(time_in_step)

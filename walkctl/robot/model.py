@@ -31,7 +31,9 @@ FOOT_WIDTH = 0.124887
 def urdf_path(model_name: str = "atlas_v3") -> Path:
     path = URDF_DIR / f"{model_name}.urdf"
     if not path.is_file():
-        raise WalkctlError(f"robot.model: no URDF {path} (expected one of {sorted(p.stem for p in URDF_DIR.glob('*.urdf'))})")
+        raise WalkctlError(
+            f"robot.model: no URDF {path} (expected one of {sorted(p.stem for p in URDF_DIR.glob('*.urdf'))})"
+        )
     return path
 
 
@@ -66,9 +68,12 @@ class RobotModel:
         for jid in range(2, m.njoints):  # 0 = universe, 1 = free flyer
             jm = m.joints[jid]
             self.joints[m.names[jid]] = JointInfo(
-                m.names[jid], jm.idx_q, jm.idx_v,
+                m.names[jid],
+                jm.idx_q,
+                jm.idx_v,
                 float(m.effortLimit[jm.idx_v]),
-                float(m.lowerPositionLimit[jm.idx_q]), float(m.upperPositionLimit[jm.idx_q]),
+                float(m.lowerPositionLimit[jm.idx_q]),
+                float(m.upperPositionLimit[jm.idx_q]),
             )
         #: Actuated joint names in Pinocchio's order (v[6:]).
         self.joint_names: list[str] = list(self.joints)
@@ -79,7 +84,9 @@ class RobotModel:
             fid = m.getFrameId(foot)
             frame = m.frames[fid]
             placement = frame.placement * pin.SE3(np.eye(3), SOLE_CENTER_IN_FOOT)
-            m.addFrame(pin.Frame(f"{SIDE_PREFIX[side]}_sole", frame.parentJoint, fid, placement, pin.FrameType.OP_FRAME))
+            m.addFrame(
+                pin.Frame(f"{SIDE_PREFIX[side]}_sole", frame.parentJoint, fid, placement, pin.FrameType.OP_FRAME)
+            )
         self.data = m.createData()
         self.sole_frame_id = {s: m.getFrameId(f"{SIDE_PREFIX[s]}_sole") for s in SIDES}
         self.total_mass = float(pin.computeTotalMass(m))
@@ -104,7 +111,9 @@ class RobotModel:
 
     def standing_configuration(self, knee_rad: float = 0.5) -> np.ndarray:
         """Nominal stance with both soles flat on z = 0 (pelvis above the sole midpoint)."""
-        q = self.configuration(np.zeros(3), np.array([0, 0, 0, 1.0]), self.joint_vector(nominal_joint_positions(knee_rad)))
+        q = self.configuration(
+            np.zeros(3), np.array([0, 0, 0, 1.0]), self.joint_vector(nominal_joint_positions(knee_rad))
+        )
         pin.framesForwardKinematics(self.model, self.data, q)
         soles = [self.data.oMf[self.sole_frame_id[s]].translation for s in SIDES]
         q[0:3] -= (soles[0] + soles[1]) / 2
@@ -125,11 +134,13 @@ class RobotModel:
 def rotation_from_quaternion_xyzw(quat: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
     x, y, z, w = quat
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
@@ -139,11 +150,13 @@ def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
     quat = quat / np.linalg.norm(quat)
     rotation_base_to_world = rotation_from_quaternion_xyzw(quat)
     q = np.concatenate([obs.position_base_in_world, quat, obs.joint_positions])
-    v = np.concatenate([
-        rotation_base_to_world.T @ obs.linear_velocity_base_in_world,
-        rotation_base_to_world.T @ obs.angular_velocity_base_in_world,
-        obs.joint_velocities,
-    ])
+    v = np.concatenate(
+        [
+            rotation_base_to_world.T @ obs.linear_velocity_base_in_world,
+            rotation_base_to_world.T @ obs.angular_velocity_base_in_world,
+            obs.joint_velocities,
+        ]
+    )
     return q, v
 
 
@@ -194,9 +207,18 @@ def _compute_state(self: RobotModel, q: np.ndarray, v: np.ndarray) -> RobotState
         vel[side] = pin.getFrameVelocity(m, d, fid, local).vector.copy()
     rotation = d.oMi[1].rotation.copy()
     return RobotState(
-        q=q, v=v, mass_matrix=mass, nonlinear_effects=nle,
-        position_com_in_world=d.com[0].copy(), velocity_com_in_world=d.vcom[0].copy(), jacobian_com=jcom,
-        bias_com=d.acom[0].copy(), rotation_base_to_world=rotation,
+        q=q,
+        v=v,
+        mass_matrix=mass,
+        nonlinear_effects=nle,
+        position_com_in_world=d.com[0].copy(),
+        velocity_com_in_world=d.vcom[0].copy(),
+        jacobian_com=jcom,
+        bias_com=d.acom[0].copy(),
+        rotation_base_to_world=rotation,
         angular_velocity_base_in_world=rotation @ v[3:6],
-        transform_sole_to_world=transforms, jacobian_sole_local=jac, bias_sole_local=bias, velocity_sole_local=vel)
-
+        transform_sole_to_world=transforms,
+        jacobian_sole_local=jac,
+        bias_sole_local=bias,
+        velocity_sole_local=vel,
+    )

@@ -42,12 +42,14 @@ def active_pushes(pushes: Sequence[Push], time: float) -> list[Push]:
 def _quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
 
 
 def small_rotation_quaternion(rotation_vector: np.ndarray) -> np.ndarray:
@@ -80,15 +82,28 @@ class SensorNoise:
         if not self.enabled:
             return obs
         n = obs.joint_positions.shape[0]
-        q = obs.joint_positions + self.rng.normal(0.0, self.sigma_position, n) if self.sigma_position else obs.joint_positions
-        v = obs.joint_velocities + self.rng.normal(0.0, self.sigma_velocity, n) if self.sigma_velocity else obs.joint_velocities
+        q = (
+            obs.joint_positions + self.rng.normal(0.0, self.sigma_position, n)
+            if self.sigma_position
+            else obs.joint_positions
+        )
+        v = (
+            obs.joint_velocities + self.rng.normal(0.0, self.sigma_velocity, n)
+            if self.sigma_velocity
+            else obs.joint_velocities
+        )
         quat, omega = obs.quaternion_base_in_world_xyzw, obs.angular_velocity_base_in_world
         if self.sigma_position:
             quat = _quat_mul_xyzw(small_rotation_quaternion(self.rng.normal(0.0, self.sigma_position, 3)), quat)
         if self.sigma_velocity:
             omega = omega + self.rng.normal(0.0, self.sigma_velocity, 3)
-        return replace(obs, joint_positions=q, joint_velocities=v,
-                       quaternion_base_in_world_xyzw=quat, angular_velocity_base_in_world=omega)
+        return replace(
+            obs,
+            joint_positions=q,
+            joint_velocities=v,
+            quaternion_base_in_world_xyzw=quat,
+            angular_velocity_base_in_world=omega,
+        )
 
 
 class DelayLine:
@@ -145,12 +160,14 @@ def apply_model_errors(urdf_text: str, added_mass: Mapping[str, float], link_len
     for name, delta in link_length.items():
         if name not in links:
             raise WalkctlError(f"robot.link_length.{name}: no such link; links are {sorted(links)}")
-        child_joints = [j for j in root.findall("joint") if j.find("parent").get("link") == name
-                        and j.get("type") == "revolute"]
+        child_joints = [
+            j for j in root.findall("joint") if j.find("parent").get("link") == name and j.get("type") == "revolute"
+        ]
         if len(child_joints) != 1:
             raise WalkctlError(
                 f"robot.link_length.{name}: a link length is defined by one child joint; {name} has "
-                f"{len(child_joints)} (use a limb segment such as l_uleg or l_lleg)")
+                f"{len(child_joints)} (use a limb segment such as l_uleg or l_lleg)"
+            )
         origin = child_joints[0].find("origin")
         segment = _floats(origin.get("xyz"))
         length = float(np.linalg.norm(segment))

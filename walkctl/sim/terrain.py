@@ -25,8 +25,12 @@ class HeightGrid:
         i, j = int(fx), int(fy)
         tx, ty = fx - i, fy - j
         h = self.heights
-        return float((1 - tx) * (1 - ty) * h[i, j] + tx * (1 - ty) * h[i + 1, j]
-                     + (1 - tx) * ty * h[i, j + 1] + tx * ty * h[i + 1, j + 1])
+        return float(
+            (1 - tx) * (1 - ty) * h[i, j]
+            + tx * (1 - ty) * h[i + 1, j]
+            + (1 - tx) * ty * h[i, j + 1]
+            + tx * ty * h[i + 1, j + 1]
+        )
 
     def mesh(self) -> tuple[np.ndarray, np.ndarray]:
         """Vertices (V, 3) and triangles (T, 3) for display."""
@@ -41,8 +45,14 @@ class HeightGrid:
         return vertices, triangles
 
 
-def rough_heights(x_range: tuple[float, float], y_range: tuple[float, float], cell: float,
-                  amplitude: float, wavelength: float, seed: int) -> HeightGrid:
+def rough_heights(
+    x_range: tuple[float, float],
+    y_range: tuple[float, float],
+    cell: float,
+    amplitude: float,
+    wavelength: float,
+    seed: int,
+) -> HeightGrid:
     """A smooth random surface: a sum of random-phase plane waves around ``wavelength``,
     scaled so that max - min height over the grid equals ``amplitude``; zero mean."""
     rng = np.random.default_rng(seed)
@@ -53,8 +63,7 @@ def rough_heights(x_range: tuple[float, float], y_range: tuple[float, float], ce
     for _ in range(24):
         k = 2 * math.pi / (wavelength * rng.uniform(0.7, 1.4))
         theta = rng.uniform(0, 2 * math.pi)
-        z += np.cos(
-            k * (math.cos(theta) * gx + math.sin(theta) * gy) + rng.uniform(0, 2 * math.pi))
+        z += np.cos(k * (math.cos(theta) * gx + math.sin(theta) * gy) + rng.uniform(0, 2 * math.pi))
     z -= z.mean()
     span = float(z.max() - z.min())
     z *= amplitude / span if span > 0 else 0.0
@@ -71,8 +80,15 @@ def slope_profile(x: np.ndarray, start: float, increment: float, every: float, m
     return np.cumsum(np.tan(angle) * dx)
 
 
-def slope_heights(x_range: tuple[float, float], y_range: tuple[float, float], cell: float,
-                  start: float, increment: float, every: float, max_angle: float) -> HeightGrid:
+def slope_heights(
+    x_range: tuple[float, float],
+    y_range: tuple[float, float],
+    cell: float,
+    start: float,
+    increment: float,
+    every: float,
+    max_angle: float,
+) -> HeightGrid:
     xs = np.arange(x_range[0], x_range[1] + cell / 2, cell)
     ys = np.arange(y_range[0], y_range[1] + cell / 2, cell)
     profile = slope_profile(xs, start, increment, every, max_angle)

@@ -109,11 +109,18 @@ class World:
             # PyBullet's heightfield: data[i + j*rows] at column-major (x fastest), centred on the
             # body origin in x, y and on (min + max) / 2 in z.
             shape = p.createCollisionShape(
-                p.GEOM_HEIGHTFIELD, meshScale=[cell, cell, 1.0],
+                p.GEOM_HEIGHTFIELD,
+                meshScale=[cell, cell, 1.0],
                 heightfieldData=grid.heights.T.ravel().tolist(),
-                numHeightfieldRows=nx, numHeightfieldColumns=ny, physicsClientId=cid)
-            center = [grid.x0 + cell * (nx - 1) / 2, grid.y0 + cell * (ny - 1) / 2,
-                      (grid.heights.max() + grid.heights.min()) / 2]
+                numHeightfieldRows=nx,
+                numHeightfieldColumns=ny,
+                physicsClientId=cid,
+            )
+            center = [
+                grid.x0 + cell * (nx - 1) / 2,
+                grid.y0 + cell * (ny - 1) / 2,
+                (grid.heights.max() + grid.heights.min()) / 2,
+            ]
             ground = p.createMultiBody(0, shape, basePosition=center, physicsClientId=cid)
         p.changeDynamics(ground, -1, lateralFriction=self.spec.friction, physicsClientId=cid)
         return ground
@@ -158,8 +165,9 @@ class World:
             # PyBullet multiplies the two bodies' coefficients: robot 1.0 x ground = world.friction.
             p.changeDynamics(body, link, lateralFriction=1.0, physicsClientId=cid)
         # PyBullet starts every joint with a velocity motor: switch them off for torque control.
-        p.setJointMotorControlArray(body, self.joint_indices, p.VELOCITY_CONTROL,
-                                    forces=[0.0] * len(self.joint_indices), physicsClientId=cid)
+        p.setJointMotorControlArray(
+            body, self.joint_indices, p.VELOCITY_CONTROL, forces=[0.0] * len(self.joint_indices), physicsClientId=cid
+        )
         servo = self.spec.servo_gains or {}
         self._servo_mask = np.array([n in servo for n in self.joint_names])
         self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
@@ -176,8 +184,9 @@ class World:
         half = np.array([float(x) for x in col.find("geometry/box").get("size").split()]) / 2
         return np.array([center + [sx * half[0], sy * half[1], -half[2]] for sx in (-1, 1) for sy in (-1, 1)])
 
-    def reset(self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0),
-              clearance: float = 0.0005) -> None:
+    def reset(
+        self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0005
+    ) -> None:
         """Place the robot (before the first step only): joints at ``joint_positions``, the
         pelvis link frame upright above ``base_xy``, the lowest sole corner ``clearance``
         above the ground under it. Zero velocity."""
@@ -188,8 +197,11 @@ class World:
             p.resetJointState(body, idx, q, 0.0, physicsClientId=cid)
         # PyBullet's base pose is its inertial frame, offset *and rotated* from the link frame.
         pos_inertial, quat_inertial = p.multiplyTransforms(
-            [base_xy[0], base_xy[1], 2.0], [0, 0, 0, 1],
-            self._base_inertial_position_in_link, self._base_inertial_quaternion_in_link)
+            [base_xy[0], base_xy[1], 2.0],
+            [0, 0, 0, 1],
+            self._base_inertial_position_in_link,
+            self._base_inertial_quaternion_in_link,
+        )
         p.resetBasePositionAndOrientation(body, pos_inertial, quat_inertial, physicsClientId=cid)
         lift = -math.inf
         for link in FOOT_LINKS:
@@ -197,8 +209,7 @@ class World:
             corners = np.array(state[4]) + self._sole_corners_in_foot(link) @ _quat_to_matrix(state[5]).T
             lift = max(lift, max(self.ground_height(c[0], c[1]) - c[2] for c in corners))
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        p.resetBasePositionAndOrientation(body, [pos[0], pos[1], pos[2] + lift + clearance], orn,
-                                          physicsClientId=cid)
+        p.resetBasePositionAndOrientation(body, [pos[0], pos[1], pos[2] + lift + clearance], orn, physicsClientId=cid)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
         self._servo_target = np.asarray(joint_positions, float).copy()
 
@@ -222,8 +233,11 @@ class World:
         position_link = np.array(com_pos) - rot_link @ self._base_inertial_position_in_link
         omega = np.array(ang)
         r = position_link - np.array(com_pos)
-        linear_link = np.array(lin) + (omega[1] * r[2] - omega[2] * r[1], omega[2] * r[0] - omega[0] * r[2],
-                                       omega[0] * r[1] - omega[1] * r[0])  # omega x r (np.cross is slow here)
+        linear_link = np.array(lin) + (
+            omega[1] * r[2] - omega[2] * r[1],
+            omega[2] * r[0] - omega[0] * r[2],
+            omega[0] * r[1] - omega[1] * r[0],
+        )  # omega x r (np.cross is slow here)
         return Observation(self.time, q, v, position_link, np.array(quat_link), linear_link, omega)
 
     def step(self, commanded_torques: np.ndarray) -> np.ndarray:
@@ -240,12 +254,16 @@ class World:
         if self.spec.torque_noise_nm > 0:
             tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
         tau = np.clip(tau, -self.effort_limit, self.effort_limit)
-        p.setJointMotorControlArray(body, self.joint_indices, p.TORQUE_CONTROL, forces=tau.tolist(),
-                                    physicsClientId=cid)
+        p.setJointMotorControlArray(
+            body, self.joint_indices, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=cid
+        )
         for push in active_pushes(self._pushes, self.time):
             link = self.link_index[push.link]
-            point = (p.getBasePositionAndOrientation(body, physicsClientId=cid)[0] if link == -1
-                     else p.getLinkState(body, link, physicsClientId=cid)[0])
+            point = (
+                p.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
+                if link == -1
+                else p.getLinkState(body, link, physicsClientId=cid)[0]
+            )
             p.applyExternalForce(body, link, push.force_in_world, point, p.WORLD_FRAME, physicsClientId=cid)
         p.stepSimulation(physicsClientId=cid)
         self.step_count += 1
@@ -257,8 +275,11 @@ class World:
         out = []
         for push in active_pushes(self._pushes, self.time):
             link = self.link_index[push.link]
-            point = (p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)[0] if link == -1
-                     else p.getLinkState(self.robot, link, physicsClientId=self.client)[0])
+            point = (
+                p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)[0]
+                if link == -1
+                else p.getLinkState(self.robot, link, physicsClientId=self.client)[0]
+            )
             out.append((np.array(point), np.array(push.force_in_world, float)))
         return out
 

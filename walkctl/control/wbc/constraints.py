@@ -64,18 +64,31 @@ def contact_wrench_matrix(friction: float) -> np.ndarray:
     (inscribed in the cone); CoP |tx| <= (W/2) fz, |ty| <= (L/2) fz; |tz| <= mu' (W/2) fz."""
     mu = friction / math.sqrt(2.0)
     half_l, half_w = FOOT_LENGTH / 2, FOOT_WIDTH / 2
-    return np.array([
-        [0, 0, 1, 0, 0, 0],
-        [-1, 0, mu, 0, 0, 0], [1, 0, mu, 0, 0, 0],
-        [0, -1, mu, 0, 0, 0], [0, 1, mu, 0, 0, 0],
-        [0, 0, half_w, -1, 0, 0], [0, 0, half_w, 1, 0, 0],
-        [0, 0, half_l, 0, -1, 0], [0, 0, half_l, 0, 1, 0],
-        [0, 0, mu * half_w, 0, 0, -1], [0, 0, mu * half_w, 0, 0, 1],
-    ], dtype=float)
+    return np.array(
+        [
+            [0, 0, 1, 0, 0, 0],
+            [-1, 0, mu, 0, 0, 0],
+            [1, 0, mu, 0, 0, 0],
+            [0, -1, mu, 0, 0, 0],
+            [0, 1, mu, 0, 0, 0],
+            [0, 0, half_w, -1, 0, 0],
+            [0, 0, half_w, 1, 0, 0],
+            [0, 0, half_l, 0, -1, 0],
+            [0, 0, half_l, 0, 1, 0],
+            [0, 0, mu * half_w, 0, 0, -1],
+            [0, 0, mu * half_w, 0, 0, 1],
+        ],
+        dtype=float,
+    )
 
 
-def contact_wrench(layout: Layout, side: str, cone: np.ndarray, in_contact: bool, max_normal_force: float,
-                   ) -> Constraint:
+def contact_wrench(
+    layout: Layout,
+    side: str,
+    cone: np.ndarray,
+    in_contact: bool,
+    max_normal_force: float,
+) -> Constraint:
     """A foot in contact pushes (0 <= f_z <= max) inside its CoP and friction limits; a foot
     not in contact carries no wrench: f_z <= 0 with the other rows forces every component to 0."""
     G = np.zeros((cone.shape[0], layout.n))
@@ -86,9 +99,16 @@ def contact_wrench(layout: Layout, side: str, cone: np.ndarray, in_contact: bool
     return Constraint(G, lower, upper)
 
 
-def joint_position_limits(state: RobotState, layout: Layout, leg_v: np.ndarray, leg_q: np.ndarray,
-                          lower: np.ndarray, upper: np.ndarray, horizon: float, max_acceleration: float,
-                          ) -> Constraint:
+def joint_position_limits(
+    state: RobotState,
+    layout: Layout,
+    leg_v: np.ndarray,
+    leg_q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    horizon: float,
+    max_acceleration: float,
+) -> Constraint:
     """Leg joint accelerations that keep q within [lower, upper] over ``horizon``:
     q + v h + qdd h^2 / 2 in [lower, upper], the bounds clipped to +-max_acceleration and
     always containing the braking acceleration -v/h (so the rows never conflict with each
@@ -106,5 +126,8 @@ def joint_position_limits(state: RobotState, layout: Layout, leg_v: np.ndarray, 
 
 
 def stack(constraints: list[Constraint]) -> Constraint:
-    return Constraint(np.vstack([c.G for c in constraints]), np.concatenate([c.lower for c in constraints]),
-                      np.concatenate([c.upper for c in constraints]))
+    return Constraint(
+        np.vstack([c.G for c in constraints]),
+        np.concatenate([c.lower for c in constraints]),
+        np.concatenate([c.upper for c in constraints]),
+    )

@@ -65,9 +65,15 @@ def regulate_com_acceleration(acceleration: np.ndarray, friction: float) -> np.n
 
 
 class WholeBodyController:
-    def __init__(self, model: RobotModel, friction: float, weights: WbcWeights = WbcWeights(),
-                 settings: QPSettings = QPSettings(), fallback_decay: float = 0.95,
-                 min_knee_flexion: float = 0.2) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        friction: float,
+        weights: WbcWeights = WbcWeights(),
+        settings: QPSettings = QPSettings(),
+        fallback_decay: float = 0.95,
+        min_knee_flexion: float = 0.2,
+    ) -> None:
         self.model = model
         self.layout = Layout.for_model(model)
         self.friction = friction
@@ -86,8 +92,9 @@ class WholeBodyController:
         self.limit_horizon = 0.05  # [s]
         self.limit_acceleration = 400.0  # [rad/s^2]
         self.fallback_decay = fallback_decay
-        self._reg_qdd = tasks.weighted(tasks.acceleration_regularization(self.layout),
-                                       weights.acceleration_regularization)
+        self._reg_qdd = tasks.weighted(
+            tasks.acceleration_regularization(self.layout), weights.acceleration_regularization
+        )
         self._wrench_unit = {s: tasks.weighted(tasks.wrench_regularization(self.layout, s), 1.0) for s in SIDES}
         self._last_good: np.ndarray | None = None
         self._failures_in_a_row = 0
@@ -97,8 +104,12 @@ class WholeBodyController:
 
     # --- build (inspectable) ----------------------------------------------------------------
 
-    def build(self, state: RobotState, request: WbcRequest, relaxed: bool = False,
-              ) -> tuple[tasks.Objective, cons.Constraint]:
+    def build(
+        self,
+        state: RobotState,
+        request: WbcRequest,
+        relaxed: bool = False,
+    ) -> tuple[tasks.Objective, cons.Constraint]:
         """The QP for this tick. ``relaxed``: the stance feet's no-acceleration (Eq. 3) becomes a
         heavily weighted task instead of an equality; the QP is then always feasible (zero
         wrenches and any admissible torques satisfy it), at the price of a foot that may slip or
@@ -106,10 +117,14 @@ class WholeBodyController:
         solution."""
         L, w = self.layout, self.weights
         com = regulate_com_acceleration(request.acceleration_com_in_world, self.friction)
-        terms = [tasks.weighted(tasks.com_acceleration(state, L, com), w.com),
-                 tasks.weighted(tasks.base_angular_acceleration(state, L, request.angular_acceleration_base_in_world),
-                                w.base_orientation),
-                 self._reg_qdd]
+        terms = [
+            tasks.weighted(tasks.com_acceleration(state, L, com), w.com),
+            tasks.weighted(
+                tasks.base_angular_acceleration(state, L, request.angular_acceleration_base_in_world),
+                w.base_orientation,
+            ),
+            self._reg_qdd,
+        ]
         soles = {s: state.transform_sole_to_world[s].translation for s in SIDES}
         share = tasks.force_distribution_weights(state.position_com_in_world, soles)
         for side in SIDES:
@@ -117,28 +132,41 @@ class WholeBodyController:
                 weight = w.wrench_regularization + w.force_distribution * share[side]
                 terms.append(tasks.Objective(self._wrench_unit[side].H * weight, self._wrench_unit[side].c))
             else:
-                terms.append(tasks.Objective(self._wrench_unit[side].H * w.wrench_regularization,
-                                             self._wrench_unit[side].c))
+                terms.append(
+                    tasks.Objective(self._wrench_unit[side].H * w.wrench_regularization, self._wrench_unit[side].c)
+                )
                 target = request.acceleration_sole_local.get(side)
                 if target is not None:
                     terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, target), w.swing_foot))
         if relaxed:
             for side in SIDES:
                 if request.in_contact[side]:
-                    terms.append(tasks.weighted(tasks.foot_acceleration(state, L, side, np.zeros(6)), w.relaxed_contact))
+                    terms.append(
+                        tasks.weighted(tasks.foot_acceleration(state, L, side, np.zeros(6)), w.relaxed_contact)
+                    )
         H = terms[0].H.copy()
         c = terms[0].c.copy()
         for term in terms[1:]:
             H += term.H
             c += term.c
-        constraint = cons.stack([
-            cons.floating_base_dynamics(state, L),
-            *[cons.contact_acceleration(state, L, s, request.in_contact[s] and not relaxed) for s in SIDES],
-            *[cons.contact_wrench(L, s, self.cone, request.in_contact[s], self.max_normal_force) for s in SIDES],
-            cons.joint_torque_limits(state, L, self.model.leg_v_indices, self.leg_effort),
-            cons.joint_position_limits(state, L, self.model.leg_v_indices, self.model.leg_v_indices + 1,
-                                       self.leg_lower, self.leg_upper, self.limit_horizon, self.limit_acceleration),
-        ])
+        constraint = cons.stack(
+            [
+                cons.floating_base_dynamics(state, L),
+                *[cons.contact_acceleration(state, L, s, request.in_contact[s] and not relaxed) for s in SIDES],
+                *[cons.contact_wrench(L, s, self.cone, request.in_contact[s], self.max_normal_force) for s in SIDES],
+                cons.joint_torque_limits(state, L, self.model.leg_v_indices, self.leg_effort),
+                cons.joint_position_limits(
+                    state,
+                    L,
+                    self.model.leg_v_indices,
+                    self.model.leg_v_indices + 1,
+                    self.leg_lower,
+                    self.leg_upper,
+                    self.limit_horizon,
+                    self.limit_acceleration,
+                ),
+            ]
+        )
         if relaxed:  # joint-range rows could conflict with the torque limits: free them too
             n_range = len(self.model.leg_v_indices)
             constraint.lower[-n_range:] = -np.inf
@@ -175,8 +203,7 @@ class WholeBodyController:
         solved = x is not None
         if x is None:  # first fallback: the same physics with the contacts as a heavy task
             objective, constraint = self.build(state, request, relaxed=True)
-            x = self.relaxed_workspace.solve(objective.H, objective.c, constraint.G, constraint.lower,
-                                             constraint.upper)
+            x = self.relaxed_workspace.solve(objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
         L = self.layout
         if x is not None:
             torques = self.torques_from_solution(state, x)
@@ -186,17 +213,15 @@ class WholeBodyController:
                 self._last_good, self._failures_in_a_row = torques, 0
                 qdd = np.zeros(self.model.nv)
                 qdd[L.active_v] = x[L.qdd]
-                return WbcResult(torques, qdd, {s: x[L.wrench(s)].copy() for s in SIDES}, solved, status,
-                                 iterations)
+                return WbcResult(torques, qdd, {s: x[L.wrench(s)].copy() for s in SIDES}, solved, status, iterations)
         # Last fallback: the last good torques, decayed, so that a transient failure is bridged and a
         # persistent one fades out instead of holding stale torques.
         self._failures_in_a_row += 1
         if self._last_good is None:
             torques = np.zeros(len(self.model.joint_names))
         else:
-            torques = self._last_good * self.fallback_decay ** self._failures_in_a_row
-        return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False, status,
-                         iterations)
+            torques = self._last_good * self.fallback_decay**self._failures_in_a_row
+        return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False, status, iterations)
 
     def torques_from_solution(self, state: RobotState, x: np.ndarray) -> np.ndarray:
         """Eq. 2, actuated rows: tau = M_a qdd + h_a - J_a^T lambda (upper body: gravity and

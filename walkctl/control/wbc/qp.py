@@ -99,13 +99,31 @@ class QPWorkspace:
     def _setup(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
         s = self.settings
         self._solver = osqp.OSQP()
-        self._solver.setup(self._p.matrix(np.triu(P)), q, self._a.matrix(A), lower, upper, verbose=False,
-                           eps_abs=s.eps_abs, eps_rel=s.eps_rel, max_iter=s.max_iter, polishing=s.polish,
-                           warm_starting=True, rho=s.rho, adaptive_rho_interval=s.adaptive_rho_interval)
+        self._solver.setup(
+            self._p.matrix(np.triu(P)),
+            q,
+            self._a.matrix(A),
+            lower,
+            upper,
+            verbose=False,
+            eps_abs=s.eps_abs,
+            eps_rel=s.eps_rel,
+            max_iter=s.max_iter,
+            polishing=s.polish,
+            warm_starting=True,
+            rho=s.rho,
+            adaptive_rho_interval=s.adaptive_rho_interval,
+        )
         self._fast = FastOSQP(self._solver)
 
-    def solve(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-              ) -> np.ndarray | None:
+    def solve(
+        self,
+        P: np.ndarray,
+        q: np.ndarray,
+        A: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> np.ndarray | None:
         """Solve with the dense matrices' values at the fixed pattern; None if OSQP did not solve."""
         if self._solver is None:
             self._setup(P, q, A, lower, upper)

@@ -62,8 +62,10 @@ def acceleration_regularization(layout: Layout) -> TaskRows:
     return TaskRows(A, np.zeros(layout.n_qdd))
 
 
-def force_distribution_weights(position_com_in_world: np.ndarray, sole_positions_in_world: dict[str, np.ndarray],
-                               ) -> dict[str, float]:
+def force_distribution_weights(
+    position_com_in_world: np.ndarray,
+    sole_positions_in_world: dict[str, np.ndarray],
+) -> dict[str, float]:
     """The paper's double-support weighting (after Whitman): each foot's wrench is penalised in
     proportion to the CoM's horizontal distance from it, so the nearer foot carries more."""
     distance = {s: float(np.linalg.norm(position_com_in_world[:2] - p[:2])) for s, p in sole_positions_in_world.items()}
