@@ -173,6 +173,7 @@ class World:
         self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
         self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
         self._servo_target = np.zeros(len(self.joint_names))
+        self._joint_cache: tuple[int, np.ndarray, np.ndarray] | None = None
 
     def _sole_corners_in_foot(self, link: str) -> np.ndarray:
         """The 4 bottom corners (4, 3) of a foot's collision box, in the foot link frame."""
@@ -212,18 +213,25 @@ class World:
         p.resetBasePositionAndOrientation(body, [pos[0], pos[1], pos[2] + lift + clearance], orn, physicsClientId=cid)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
         self._servo_target = np.asarray(joint_positions, float).copy()
+        self._joint_cache = None
 
     # --- the loop ------------------------------------------------------------------------------
 
     def ground_height(self, x: float, y: float) -> float:
         return 0.0 if self.height_grid is None else self.height_grid.height_at(x, y)
 
+    def _joint_states(self, fresh: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions and velocities now. ``fresh=False`` reuses what ``observe`` read at
+        this same step (the servo in ``step`` runs right after the loop's ``observe``)."""
+        if fresh or self._joint_cache is None or self._joint_cache[0] != self.step_count:
+            states = p.getJointStates(self.robot, self.joint_indices, physicsClientId=self.client)
+            self._joint_cache = (self.step_count, np.array([s[0] for s in states]), np.array([s[1] for s in states]))
+        return self._joint_cache[1], self._joint_cache[2]
+
     def observe(self) -> Observation:
         """True state (sensor noise and delay are added by the caller)."""
         cid, body = self.client, self.robot
-        states = p.getJointStates(body, self.joint_indices, physicsClientId=cid)
-        q = np.array([s[0] for s in states])
-        v = np.array([s[1] for s in states])
+        q, v = self._joint_states()
         com_pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         lin, ang = p.getBaseVelocity(body, physicsClientId=cid)
         # The base pose PyBullet reports is the inertial frame (CoM); the URDF link frame is offset.
@@ -247,9 +255,7 @@ class World:
         cid, body = self.client, self.robot
         tau = np.asarray(commanded_torques, float).copy()
         if self._servo_mask.any():
-            states = p.getJointStates(body, self.joint_indices, physicsClientId=cid)
-            q = np.array([s[0] for s in states])
-            v = np.array([s[1] for s in states])
+            q, v = self._joint_states(fresh=False)
             tau += self._servo_mask * (self._servo_kp * (self._servo_target - q) - self._servo_kd * v)
         if self.spec.torque_noise_nm > 0:
             tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
