@@ -104,3 +104,25 @@ def test_walks_forward_at_0_3_m_s() -> None:
     assert abs(summary["distance"][1]) < 0.3
     assert summary["max_torque_ratio"] <= 1.0
     assert np.isfinite(summary["tick_ms"]["mean"])
+
+
+def test_the_experiment_chooses_the_robot_model(tmp_path: Path, monkeypatch) -> None:
+    """robot.model selects the URDF that the simulator and the controller load."""
+    import shutil
+
+    import walkctl.config as config_module
+    import walkctl.robot.model as model_module
+
+    shutil.copy(ROOT / "urdf" / "atlas_v3.urdf", tmp_path / "atlas_copy.urdf")
+    monkeypatch.setattr(config_module, "URDF_DIR", tmp_path)
+    monkeypatch.setattr(model_module, "URDF_DIR", tmp_path)
+    loaded = []
+    original = model_module.RobotModel.__init__
+
+    def spy(self, path=None):
+        loaded.append(Path(path).name if path is not None else None)
+        original(self, path)
+
+    monkeypatch.setattr(model_module.RobotModel, "__init__", spy)
+    _run("stand", "robot.model=atlas_copy", duration=0.05)
+    assert loaded[0] == "atlas_copy.urdf"

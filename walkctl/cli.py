@@ -87,10 +87,10 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
     from walkctl.control.controller import build_controller
     from walkctl.experiment import ClosedLoop, world_spec
     from walkctl.record.sample import TickSample
-    from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
+    from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel, urdf_path
     from walkctl.sim.world import World
 
-    model = RobotModel()
+    model = RobotModel(urdf_path(exp.robot.model))
     nominal_q = model.standing_configuration()
     world = World(world_spec(exp, model, gui=gui), model.joint_names)
     recorder = None
