@@ -34,8 +34,8 @@ ACTUATED = [
     *[f"{s}_leg_{j}" for s in "lr" for j in ("hpz", "hpx", "hpy", "kny", "aky", "akx")],
 ]
 # Leg effort limits [N m] (the reference README's table). The model uses the v4 values: with
-# the v3 ones (knee 220 N m) the walking controller holds the knees at their limit for much of
-# every stance and falls at 0.5 m/s; see docs/model.md for the measurement.
+# the v3 ones (knee 220 N m) the knees sit at their limit for much of every stance and the robot
+# reaches 0.40 m/s when asked for 0.5; see docs/model.md for the measurement.
 LEG_EFFORT_V3 = {"hpz": 110.0, "hpx": 180.0, "hpy": 260.0, "kny": 220.0, "aky": 700.0, "akx": 90.0}
 LEG_EFFORT_V4 = {"hpz": 275.0, "hpx": 530.0, "hpy": 840.0, "kny": 890.0, "aky": 740.0, "akx": 360.0}
 LEG_EFFORT = LEG_EFFORT_V3 if os.environ.get("WALKCTL_LEG_LIMITS") == "v3" else LEG_EFFORT_V4
