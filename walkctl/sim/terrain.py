@@ -45,6 +45,10 @@ class HeightGrid:
         return vertices, triangles
 
 
+def _grid_axes(x_range: tuple[float, float], y_range: tuple[float, float], cell: float) -> tuple[np.ndarray, ...]:
+    return (np.arange(x_range[0], x_range[1] + cell / 2, cell), np.arange(y_range[0], y_range[1] + cell / 2, cell))
+
+
 def rough_heights(
     x_range: tuple[float, float],
     y_range: tuple[float, float],
@@ -56,8 +60,7 @@ def rough_heights(
     """A smooth random surface: a sum of random-phase plane waves around ``wavelength``,
     scaled so that max - min height over the grid equals ``amplitude``; zero mean."""
     rng = np.random.default_rng(seed)
-    xs = np.arange(x_range[0], x_range[1] + cell / 2, cell)
-    ys = np.arange(y_range[0], y_range[1] + cell / 2, cell)
+    xs, ys = _grid_axes(x_range, y_range, cell)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     z = np.zeros_like(gx)
     for _ in range(24):
@@ -89,7 +92,6 @@ def slope_heights(
     every: float,
     max_angle: float,
 ) -> HeightGrid:
-    xs = np.arange(x_range[0], x_range[1] + cell / 2, cell)
-    ys = np.arange(y_range[0], y_range[1] + cell / 2, cell)
+    xs, ys = _grid_axes(x_range, y_range, cell)
     profile = slope_profile(xs, start, increment, every, max_angle)
     return HeightGrid(float(xs[0]), float(ys[0]), cell, np.repeat(profile[:, None], len(ys), axis=1))
