@@ -112,6 +112,7 @@ class FootstepMPC:
         self._solver: osqp.OSQP | None = None
         self._fast: FastOSQP | None = None
         self._last: np.ndarray | None = None
+        self._last_side: bool | None = None
         # per-tick buffers and constants
         self._i = np.arange(1, N + 1)
         self._odd = (self._i % 2).astype(float)
@@ -122,6 +123,18 @@ class FootstepMPC:
         self._lower = np.zeros(2 * rows)
         self._upper = np.zeros(2 * rows)
         self._lower[2 + 2 * N : rows], self._upper[2 + 2 * N : rows] = -limits.backward, limits.forward
+
+    def _shifted(self, z: np.ndarray) -> np.ndarray:
+        """The previous solution one step later: P[i] <- P[i+1], c[i] <- c[i+1] (the last ones
+        repeated), a warm start for the first solve after a touchdown."""
+        out = z.copy()
+        n = self._n_axis
+        for axis in range(2):
+            base = axis * n
+            for idx in (self._p, self._c, self._cd):
+                block = z[base + idx]
+                out[base + idx] = np.concatenate([block[1:], block[-1:]])
+        return out
 
     def plan(
         self,
@@ -180,6 +193,9 @@ class FootstepMPC:
             self._fast = FastOSQP(self._solver)
         else:
             self._fast.update(q=q, l=lower, u=upper)
+            if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
+                self._solver.warm_start(x=self._shifted(self._last))  # the plan moved one step on
+        self._last_side = stance_is_left
         # reset the x reach rows for the next tick (they were offset by the stance in place)
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
         status, _, _, x = self._fast.solve()
