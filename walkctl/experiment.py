@@ -43,17 +43,19 @@ class TimingStats:
         self.counts = np.zeros(int(max_ms / self.BIN_MS) + 1, dtype=np.int64)
         self.total = 0.0
         self.n = 0
+        self.max = 0.0
 
     def add(self, ms: float) -> None:
         self.counts[min(int(ms / self.BIN_MS), len(self.counts) - 1)] += 1
         self.total += ms
         self.n += 1
+        self.max = max(self.max, ms)
 
     def percentile(self, pct: float) -> float:
         if self.n == 0:
             return 0.0
         index = int(np.searchsorted(np.cumsum(self.counts), math.ceil(pct / 100 * self.n)))
-        return (index + 0.5) * self.BIN_MS
+        return min((index + 0.5) * self.BIN_MS, self.max)  # bin centre, never above what was seen
 
     def summary(self, p50: bool = True) -> dict[str, float]:
         out = {"mean": round(self.total / self.n, 4) if self.n else 0.0}
