@@ -86,7 +86,6 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
     """Build world, controller and recorder for ``exp``, run it, return the summary dict."""
     from walkctl.control.controller import build_controller
     from walkctl.experiment import ClosedLoop, world_spec
-    from walkctl.record.sample import TickSample
     from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel, urdf_path
     from walkctl.sim.world import World
 
@@ -134,7 +133,6 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
         world.close()
     out = result.as_dict()
     out["recording"] = str(recording) if recording is not None else None
-    del TickSample
     return out
 
 
@@ -142,14 +140,13 @@ class _Sampler:
     """Turns the loop's state into the recorder's TickSample (link poses every 10th tick)."""
 
     def __init__(self, model) -> None:
-        import pinocchio as pin
-
-        self._pin = pin
         self.model = model
         self.count = 0
         self._poses = None
 
     def __call__(self, world, obs, out, leg_index):
+        import pinocchio as pin
+
         from walkctl.record.sample import TickSample
         from walkctl.robot.model import state_from_observation
 
@@ -158,7 +155,6 @@ class _Sampler:
             self._arc = out.swing_arc.points() if out.swing_arc is not None else None
         self.count += 1
         q, v = state_from_observation(obs)
-        pin = self._pin
         pin.centerOfMass(self.model.model, self.model.data, q, v)
         pushes = world.push_arrows()
         return TickSample(
