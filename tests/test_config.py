@@ -11,7 +11,8 @@ import pytest
 from walkctl.config import ConfigError, apply_override, load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPERIMENTS = sorted((ROOT / "experiments").glob("*.yaml"))
+SUITES = {"tolerance"}  # sweep suite files (rows:), validated in tests/test_sweep.py
+EXPERIMENTS = sorted(p for p in (ROOT / "experiments").glob("*.yaml") if p.stem not in SUITES)
 STAND = ROOT / "experiments" / "stand.yaml"
 
 

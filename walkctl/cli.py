@@ -82,6 +82,138 @@ def run(
     raise typer.Exit(EXIT_FELL if result["fell"] else EXIT_OK)
 
 
+@app.command()
+def sweep(
+    target: Annotated[Path, typer.Argument(help="experiment YAML (with --param) or sweep suite YAML (with rows:)")],
+    param: Annotated[str | None, typer.Option(help="dotted path of the swept field")] = None,
+    low: Annotated[float | None, typer.Option(help="low end of the range")] = None,
+    high: Annotated[float | None, typer.Option(help="high end of the range")] = None,
+    tolerance: Annotated[float | None, typer.Option(help="bracket width to stop at [(high-low)/32]")] = None,
+    seeds: Annotated[int, typer.Option(help="seeds per value; a value passes if every seed survives")] = 1,
+    jobs: Annotated[int, typer.Option(help="worker processes")] = 1,
+    output: Annotated[Path | None, typer.Option(help="output folder [runs/sweep-NAME]")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="continue the sweep in the output folder")] = False,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a field of the experiment")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar and no per-trial lines")] = False,
+) -> None:
+    """Bisect for the largest perturbation the controller tolerates (every seed survives)."""
+    import time
+
+    from walkctl.sweep.report import text_table, write_reports
+    from walkctl.sweep.runner import SweepError, SweepRunner
+    from walkctl.sweep.suite import is_suite_file, load_suite, single_sweep
+
+    if jobs < 1:
+        _fail(f"--jobs must be at least 1 (given: {jobs})")
+    try:
+        if target.is_file() and is_suite_file(target):
+            given = [n for n, v in (("--param", param), ("--low", low), ("--high", high), ("--tolerance", tolerance))
+                     if v is not None] + (["--set"] if set_ else []) + (["--seeds"] if seeds != 1 else [])  # fmt: skip
+            if given:
+                _fail(f"{target} is a suite file (it has rows:); {', '.join(given)} belong in its rows")
+            plan = load_suite(target)
+        else:
+            missing = [n for n, v in (("--param", param), ("--low", low), ("--high", high)) if v is None]
+            if missing:
+                _fail(f"{target}: sweeping one experiment needs {', '.join(missing)} (or pass a suite file with rows:)")
+            plan = single_sweep(target, param, low, high, tolerance, seeds, set_ or [])  # type: ignore[arg-type]
+    except ConfigError as err:
+        _fail(str(err))
+        raise
+    directory = output or Path("runs") / f"sweep-{_slug(plan.name)}"
+    printer = _SweepPrinter(quiet)
+    try:
+        runner = SweepRunner(plan, directory, jobs=jobs, resume=resume, on_trial=printer.trial)
+    except FileExistsError as err:
+        _fail(str(err))
+        raise
+    if not quiet:
+        typer.echo(
+            f"sweep {plan.name}: {len(plan.rows)} row(s), {jobs} job(s), trials in {directory}/trials.jsonl"
+            + (f"; {runner.resumed} finished trial(s) resumed" if resume else "")
+            + (f"; {runner.ignored} trial(s) of other row definitions ignored" if runner.ignored else ""),
+            err=True,
+        )
+    printer.start(runner)
+    start = time.monotonic()
+    try:
+        results = runner.run()
+    except KeyboardInterrupt:
+        printer.stop()
+        typer.echo(
+            f"interrupted: {runner.trials_done} finished trial(s) are in {runner.log.path}; "
+            f"continue with the same command and --resume",
+            err=True,
+        )
+        raise typer.Exit(130) from None
+    except SweepError as err:
+        printer.stop()
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(EXIT_FELL) from None
+    printer.stop()
+    wall = time.monotonic() - start
+    command = "walkctl sweep " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else f"walkctl sweep {target}"
+    written = write_reports(directory, plan.name, results, command, wall)
+    typer.echo(text_table(results))
+    if not quiet:
+        typer.echo(f"wall time {wall / 60:.1f} min; wrote " + ", ".join(str(p) for p in written), err=True)
+
+
+def _slug(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in text)
+
+
+class _SweepPrinter:
+    """Each trial as it lands (above a Rich progress bar of trials done) unless quiet."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self.progress = None
+        self.runner = None
+        self._pending: list[str] = []
+
+    def start(self, runner) -> None:
+        self.runner = runner
+        if self.quiet:
+            return
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.progress = Progress(
+            TextColumn("[bold]trials"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("(total estimated)"),
+            TimeElapsedColumn(),
+            console=Console(stderr=True),
+            transient=True,
+        )
+        self.task = self.progress.add_task("trials", total=runner.trials_estimated, completed=runner.trials_done)
+        self.progress.start()
+
+    def trial(self, record: dict, cached: bool) -> None:
+        if self.quiet:
+            return
+        if record["survived"]:
+            outcome = f"survived {record['sim_time']:.1f} s"
+        else:
+            outcome = f"FELL at {record['fall_time']:.2f} s ({record['fall_reason']})"
+        line = (
+            f"{'resumed ' if cached else ''}[{record['row']}] {record['value']:.5g}  seed {record['seed']}: "
+            f"{outcome}, wall {record['wall_time']:.0f} s"
+        )
+        if self.progress is None:  # resumed trials replayed before the bar starts
+            typer.echo(line, err=True)
+            return
+        self.progress.console.print(line, highlight=False, markup=False, soft_wrap=True)
+        self.progress.update(self.task, completed=self.runner.trials_done, total=self.runner.trials_estimated)
+
+    def stop(self) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+            self.progress = None
+
+
 def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = True, gui: bool = False) -> dict:
     """Build world, controller and recorder for ``exp``, run it, return the summary dict."""
     from walkctl.control.controller import build_controller

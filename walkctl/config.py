@@ -185,23 +185,32 @@ def apply_override(tree: dict, assignment: str) -> None:
     if "=" not in assignment:
         raise ConfigError(f"--set {assignment!r}: expected PATH=VALUE, e.g. controller.v_ref=[0.3,0]")
     path, _, text = assignment.partition("=")
-    keys = path.strip().split(".")
-    if not all(keys):
-        raise ConfigError(f"--set {assignment!r}: empty component in path {path!r}")
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"--set {path}: value {text!r} is not valid YAML ({exc.__class__.__name__})") from None
+    set_path(tree, path.strip(), value, origin="--set ")
+
+
+def set_path(tree: dict, path: str, value: Any, origin: str = "") -> None:
+    """Set the field at dotted ``path`` (list items by index) of a raw experiment tree to
+    ``value``. Missing mappings are created (an unknown field is caught by validation);
+    a bad list index or a path through a plain value is a :class:`ConfigError`."""
+    keys = path.split(".")
+    if not all(keys):
+        raise ConfigError(f"{origin}{path}: empty component in path {path!r}")
     node: Any = tree
     for depth, key in enumerate(keys):
         last = depth == len(keys) - 1
         where = ".".join(keys[: depth + 1])
         if isinstance(node, list):
             if not key.lstrip("-").isdigit():
-                raise ConfigError(f"--set {path}: {where} indexes a list; expected an integer index, got {key!r}")
+                raise ConfigError(f"{origin}{path}: {where} indexes a list; expected an integer index, got {key!r}")
             index = int(key)
             if not -len(node) <= index < len(node):
-                raise ConfigError(f"--set {path}: {where}: index {index} out of range (the list has {len(node)} items)")
+                raise ConfigError(
+                    f"{origin}{path}: {where}: index {index} out of range (the list has {len(node)} items)"
+                )
             if last:
                 node[index] = value
             else:
@@ -215,10 +224,11 @@ def apply_override(tree: dict, assignment: str) -> None:
                 node = node[key]
         else:
             parent = ".".join(keys[:depth])
-            raise ConfigError(f"--set {path}: {parent} is a value ({_describe(node)}), not a mapping or list")
+            raise ConfigError(f"{origin}{path}: {parent} is a value ({_describe(node)}), not a mapping or list")
 
 
-def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experiment:
+def read_tree(path: str | Path) -> dict:
+    """The raw (unvalidated) experiment tree of a YAML file, ``name`` defaulting to its stem."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: no such experiment file")
@@ -236,6 +246,11 @@ def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experime
     if not isinstance(tree, dict):
         raise ConfigError(f"{path}: expected a mapping of fields at the top level, got {type(tree).__name__}")
     tree.setdefault("name", path.stem)
+    return tree
+
+
+def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experiment:
+    tree = read_tree(path)
     for assignment in overrides:
         apply_override(tree, assignment)
     return validate_tree(tree, str(path))

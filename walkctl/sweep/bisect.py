@@ -3,7 +3,7 @@ assuming the outcome is monotone in the value (survives below a limit, falls abo
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 
 
@@ -41,23 +41,44 @@ class Bisection:
             return True  # the high end survives
         if self._passing is None or self._failing is None:
             return False
-        return self._failing - self._passing <= self.tolerance
+        return self._failing - self._passing <= self.tolerance  # (negative if not monotone)
 
-    def next_value(self) -> float | None:
+    def next_value(self, in_flight: Collection[float] = ()) -> float | None:
+        """The next value worth trying while ``in_flight`` values are still being tried (by
+        other workers): the untried ends first, then the middle of the widest gap that the
+        known outcomes and the in-flight values leave in the bracket. None when the search is
+        done, or when every gap is already narrower than the tolerance (wait for results)."""
         if self.done:
             return None
-        if self._passing is None and self._failing is None:
-            return self.low
-        if self._passing is None:  # low has not been tried yet (it failed somewhere above)
-            return self.low
-        if self._failing is None:
-            return self.high
-        return (self._passing + self._failing) / 2
+        busy = set(in_flight)
+        for end, known in ((self.low, self._passing is not None), (self.high, self._failing is not None)):
+            if not known and end not in busy and end not in self._tried:
+                return end
+        lo = self._passing if self._passing is not None else self.low
+        hi = self._failing if self._failing is not None else self.high
+        points = sorted({lo, hi, *(v for v in busy if lo < v < hi)})
+        width, left = max((b - a, a) for a, b in zip(points, points[1:], strict=False))
+        if width <= self.tolerance:
+            return None
+        return left + width / 2
+
+    @property
+    def _tried(self) -> set[float]:
+        return {v for v, _ in self.history}
+
+    @property
+    def monotone(self) -> bool:
+        """False if some value survived above one that fell (the assumption broke)."""
+        return self._passing is None or self._failing is None or self._passing < self._failing
 
     @property
     def limit(self) -> float | None:
-        """The largest value known to survive (None if even ``low`` falls)."""
-        return self._passing
+        """The largest value known to survive below the smallest known to fall (None if even
+        ``low`` falls)."""
+        if self._failing is None:
+            return self._passing
+        below = [v for v, ok in self.history if ok and v < self._failing]
+        return max(below) if below else None
 
     @property
     def bracket(self) -> tuple[float | None, float | None]:

@@ -1,0 +1,223 @@
+"""walkctl sweep: the scheduler and trials file on synthetic outcomes (no simulation), and the
+command line on a tiny real experiment (Ctrl-C, --resume, a bad suite row)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from walkctl.sweep.bisect import Bisection
+from walkctl.sweep.runner import TRIALS_FILE, SweepRunner, TrialLog
+from walkctl.sweep.suite import load_suite, single_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "experiments"
+
+# --- synthetic trials: the robot "falls" when the swept pelvis mass exceeds a limit that
+# depends a little on the seed (so every seed must be run) --------------------------------
+
+LIMIT_KG = 7.3
+
+
+def synthetic_trial(tree: dict, source: str) -> dict:
+    kg = tree["robot"]["added_mass"]["pelvis"]
+    limit = LIMIT_KG + 0.1 * tree["seed"]
+    fell = kg > limit
+    time.sleep(0.01)
+    return {
+        "fell": fell,
+        "fall_time": 3.0 if fell else None,
+        "fall_reason": "synthetic" if fell else None,
+        "sim_time": 3.0 if fell else 10.0,
+        "real_time_factor": 1.0,
+        "mean_velocity": [0.0, 0.0],
+        "distance": [0.0, 0.0],
+        "steps_taken": 0,
+        "max_torque_ratio": 0.5,
+        "qp_failures": 0,
+    }
+
+
+def _mass_sweep(seeds: int = 2):
+    return single_sweep(EXPERIMENTS / "stepping.yaml", "robot.added_mass.pelvis", 0.0, 20.0, 0.25, seeds, [])
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_sweep_finds_the_limit_every_seed_survives(tmp_path: Path, jobs: int) -> None:
+    runner = SweepRunner(_mass_sweep(seeds=2), tmp_path, jobs=jobs, run=synthetic_trial)
+    (result,) = runner.run()
+    # seeds 0 and 1 have limits 7.3 and 7.4: the sweep's limit is the smaller, to the tolerance
+    assert result.status == "bracketed"
+    assert LIMIT_KG - 0.25 <= result.limit <= LIMIT_KG
+    records = TrialLog(tmp_path / TRIALS_FILE).load()
+    assert len(records) == len(result.trials) >= 2
+    keys = [(r["value"], r["seed"]) for r in records]
+    assert len(set(keys)) == len(keys), "a trial ran twice"
+    for value in {r["value"] for r in records if r["value"] <= LIMIT_KG}:  # a pass needs every seed
+        assert {r["seed"] for r in records if r["value"] == value} == {0, 1}
+
+
+def test_interrupted_sweep_resumes_without_repeating_a_trial(tmp_path: Path) -> None:
+    landed = []
+
+    def interrupt_after_four(record: dict, cached: bool) -> None:
+        landed.append(record)
+        if len(landed) == 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        SweepRunner(_mass_sweep(), tmp_path, jobs=2, run=synthetic_trial, on_trial=interrupt_after_four).run()
+    before = TrialLog(tmp_path / TRIALS_FILE).load()
+    assert 4 <= len(before) < 12
+    with pytest.raises(FileExistsError, match="--resume"):
+        SweepRunner(_mass_sweep(), tmp_path, jobs=2, run=synthetic_trial)
+    resumed = SweepRunner(_mass_sweep(), tmp_path, jobs=1, resume=True, run=synthetic_trial)
+    assert resumed.resumed == len(before)
+    (result,) = resumed.run()
+    after = TrialLog(tmp_path / TRIALS_FILE).load()
+    keys = [(r["value"], r["seed"]) for r in after]
+    assert len(set(keys)) == len(keys), "a finished trial was repeated"  # every trial run is appended
+    assert after[: len(before)] == before
+    assert LIMIT_KG - 0.25 <= result.limit <= LIMIT_KG
+    uninterrupted = SweepRunner(_mass_sweep(), tmp_path / "again", jobs=1, run=synthetic_trial).run()[0]
+    assert result.limit == uninterrupted.limit
+
+
+def test_a_partial_last_line_is_dropped_on_load(tmp_path: Path) -> None:
+    log = TrialLog(tmp_path / TRIALS_FILE)
+    log.append({"row": "a", "value": 1.0, "seed": 0})
+    with log.path.open("ab") as f:
+        f.write(b'{"row": "a", "val')  # a write cut short
+    assert log.load() == [{"row": "a", "value": 1.0, "seed": 0}]
+    log.append({"row": "a", "value": 2.0, "seed": 0})
+    assert [r["value"] for r in log.load()] == [1.0, 2.0]
+
+
+def test_in_flight_values_are_not_proposed_again() -> None:
+    search = Bisection(0.0, 8.0, 0.5)
+    assert search.next_value() == 0.0
+    assert search.next_value(in_flight=[0.0]) == 8.0
+    assert search.next_value(in_flight=[0.0, 8.0]) == 4.0  # a third worker splits the range
+    search.record(0.0, True)
+    search.record(8.0, False)
+    assert search.next_value(in_flight=[4.0]) in (2.0, 6.0)
+    search.record(4.0, True)
+    search.record(6.0, False)
+    assert search.bracket == (4.0, 6.0) and search.next_value() == 5.0
+
+
+def test_suite_rows_apply_lists_and_coefficients() -> None:
+    suite = load_suite(EXPERIMENTS / "tolerance.yaml")
+    rows = {r.name: r for r in suite.rows}
+    both = rows["both feet mass [kg each]"].experiment_at(2.5, 0)
+    assert both.robot.added_mass == {"l_foot": 2.5, "r_foot": 2.5}
+    legs = rows["left thigh +L, shank -L [m]"].experiment_at(0.1, 0)
+    assert legs.robot.link_length == {"l_uleg": 0.1, "l_lleg": -0.1}
+    back = rows["static push back [N]"].experiment_at(80, 0)
+    assert back.perturbations.pushes[0].force[0] == -80 and back.duration == 7.0
+    assert rows["pelvis mass [kg]"].experiment_at(1, 0).duration == 30.0  # the suite's set
+    assert all(r.paper is not None for r in suite.rows)
+
+
+# --- the command line --------------------------------------------------------------------
+
+
+def _tiny(tmp_path: Path) -> Path:
+    path = tmp_path / "tiny.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "tiny",
+                "duration": 0.6,
+                "controller": {"mode": "stand"},
+                "perturbations": {
+                    "pushes": [{"start": 0.1, "duration": 0.3, "force": [0.0, 0.0, 0.0], "link": "pelvis"}]
+                },
+            }
+        )
+    )
+    return path
+
+
+def _spawned_workers() -> set[int]:
+    found = subprocess.run(["pgrep", "-f", "multiprocessing.spawn"], capture_output=True, text=True).stdout
+    return {int(pid) for pid in found.split()}
+
+
+def test_ctrl_c_leaves_a_consistent_file_and_resume_repeats_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "walkctl", "sweep", str(_tiny(tmp_path)), "--param", "perturbations.pushes.0.force.0"]
+    cmd += ["--low", "0", "--high", "4000", "--tolerance", "50", "--jobs", "2", "--output", str(out)]
+    # a new session stands in for the terminal: Ctrl-C signals its whole foreground group
+    workers_before = _spawned_workers()
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    trials = out / TRIALS_FILE
+    deadline = time.monotonic() + 120
+    while not (trials.exists() and len(trials.read_bytes().splitlines()) >= 2):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read().decode()[-2000:]
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert b"--resume" in err
+    before = [json.loads(line) for line in trials.read_text().splitlines()]  # every line whole
+    assert 2 <= len(before)
+    time.sleep(0.5)
+    assert not _spawned_workers() - workers_before, "workers left running"
+
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert again.returncode == 2 and "--resume" in again.stderr  # never silently overwritten
+    resumed = subprocess.run([*cmd, "--resume"], cwd=ROOT, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    after = [json.loads(line) for line in trials.read_text().splitlines()]
+    keys = [(r["value"], r["seed"]) for r in after]
+    assert len(set(keys)) == len(keys), "a finished trial was repeated"
+    assert after[: len(before)] == before
+    limits = json.loads((out / "limits.json").read_text())["rows"][0]
+    assert limits["status"] == "bracketed" and 0 < limits["limit"] < 4000
+    assert (out / "trials.png").stat().st_size > 1000 and "limit" in resumed.stdout
+
+
+def test_a_bad_suite_row_fails_before_any_trial(tmp_path: Path) -> None:
+    suite = tmp_path / "bad.yaml"
+    out = tmp_path / "out"
+    suite.write_text(
+        yaml.safe_dump(
+            {
+                "name": "bad",
+                "experiment": str(EXPERIMENTS / "stepping.yaml"),
+                "rows": [
+                    {"name": "ok", "param": "robot.added_mass.pelvis", "low": 0, "high": 5, "tolerance": 1},
+                    {"name": "typo", "param": "perturbations.noise.positon_deg", "low": 0, "high": 5, "tolerance": 1},
+                ],
+            }
+        )
+    )
+    result = subprocess.run(
+        [sys.executable, "-m", "walkctl", "sweep", str(suite), "--output", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2
+    assert "typo" in result.stderr and "positon_deg" in result.stderr and "unknown field" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not out.exists(), "nothing may run or be written"
+
+
+def test_single_sweep_needs_its_range(tmp_path: Path) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "walkctl", "sweep", "experiments/stepping.yaml", "--param", "perturbations.delay"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "--low" in result.stderr and "--high" in result.stderr

@@ -1,0 +1,131 @@
+"""What a sweep leaves beside its trials: the table of limits (printed, ``limits.json``,
+``results.md``) and a plot of every trial (``trials.png``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from walkctl.sweep.runner import RowResult
+
+
+def _num(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.4g}"
+
+
+def limit_text(result: RowResult) -> str:
+    row = result.row
+    if result.status == "below low":
+        return f"< {_num(row.low)}"
+    if result.status == "at or above high":
+        return f">= {_num(row.high)}"
+    if result.limit is None:
+        return "-"
+    return _num(result.limit)
+
+
+def table_rows(results: list[RowResult]) -> list[list[str]]:
+    out = []
+    for r in results:
+        passing, failing = r.bracket
+        ratio = "-" if r.ratio is None else f"{r.ratio:.2f}"
+        if r.status == "at or above high" and r.row.paper:
+            ratio = f">= {r.row.high / r.row.paper:.2f}"
+        verdict = ""
+        if r.row.paper is not None and r.status in ("bracketed", "below low", "not monotone"):
+            verdict = "below the paper" if (r.limit is None or r.limit < r.row.paper) else ""
+        out.append(
+            [
+                r.row.name,
+                r.row.param_label,
+                limit_text(r),
+                f"{_num(passing)} / {_num(failing)}",
+                _num(r.row.paper),
+                ratio,
+                str(len(r.trials)),
+                ", ".join(x for x in (r.status if r.status != "bracketed" else "", verdict) if x),
+            ]
+        )
+    return out
+
+
+HEADER = ["row", "parameter", "limit", "survived / fell", "paper", "ratio", "trials", "note"]
+
+
+def text_table(results: list[RowResult]) -> str:
+    rows = [HEADER, *table_rows(results)]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(HEADER))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def markdown_table(results: list[RowResult]) -> str:
+    rows = table_rows(results)
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_reports(directory: Path, name: str, results: list[RowResult], command: str, wall_s: float) -> list[Path]:
+    directory.mkdir(parents=True, exist_ok=True)
+    limits = directory / "limits.json"
+    limits.write_text(
+        json.dumps({"sweep": name, "wall_time": round(wall_s, 1), "rows": [r.as_dict() for r in results]}, indent=2)
+        + "\n"
+    )
+    md = directory / "results.md"
+    md.write_text(
+        f"# Sweep `{name}`\n\n`{command}`, wall time {wall_s / 60:.1f} min.\n\n"
+        "limit: the largest value tried at which every seed survived (bisection to the tolerance);\n"
+        "survived / fell: the bracket. Trials: trials.jsonl; plot: trials.png.\n\n" + markdown_table(results) + "\n"
+    )
+    written = [limits, md]
+    png = plot_trials(directory / "trials.png", name, results)
+    if png is not None:
+        written.append(png)
+    return written
+
+
+def plot_trials(path: Path, name: str, results: list[RowResult]) -> Path | None:
+    """One panel per row: each trial's value against how long the robot stayed up (the full
+    duration if it survived), the limit and the paper's value as vertical lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(results)
+    if n == 0:
+        return None
+    cols = min(3, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.2 * rows), squeeze=False)
+    for ax, r in zip(axes.flat, results, strict=False):
+        survived = [t for t in r.trials if t["survived"]]
+        fell = [t for t in r.trials if not t["survived"]]
+        ax.scatter([t["value"] for t in survived], [t["sim_time"] for t in survived], c="tab:green", marker="o",
+                   label="survived")  # fmt: skip
+        ax.scatter([t["value"] for t in fell], [t["fall_time"] for t in fell], c="tab:red", marker="x",
+                   label="fell (fall time)")  # fmt: skip
+        if r.limit is not None:
+            ax.axvline(r.limit, color="tab:green", lw=1, label=f"limit {r.limit:.4g}")
+        if r.row.paper is not None:
+            ax.axvline(r.row.paper, color="k", ls="--", lw=1, label=f"paper {r.row.paper:.4g}")
+        ax.set_title(r.row.name, fontsize=10)
+        ax.set_xlabel(r.row.param_label, fontsize=7)
+        ax.set_ylabel("time up [s]")
+        ax.set_ylim(0, r.row.duration * 1.08)
+        ax.set_xlim(r.row.low - 0.03 * (r.row.high - r.row.low), r.row.high + 0.03 * (r.row.high - r.row.low))
+        ax.legend(fontsize=6, loc="lower left")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.suptitle(f"sweep {name}: trials", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

@@ -1,0 +1,357 @@
+"""Running a sweep: trials in worker processes, one bisection per row, every finished trial
+appended to a JSON-lines file the moment it lands (so an interrupted sweep resumes without
+repeating a finished trial).
+
+The scheduler keeps every worker busy: it takes the next seed of a value already being tried,
+else asks the row with the fewest trials running for its next value (``Bisection.next_value``
+given the values in flight), so rows run side by side, and a row alone on two workers tries
+two values at once.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import os
+import signal
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from walkctl import WalkctlError
+from walkctl.config import validate_tree
+from walkctl.sweep.bisect import Bisection
+from walkctl.sweep.suite import Row, Sweep
+
+TRIALS_FILE = "trials.jsonl"
+
+
+class SweepError(WalkctlError):
+    """A trial could not run (not a fall: an error in the simulation or the setup)."""
+
+
+# --- the trial (runs in a worker process) -------------------------------------------------
+
+
+def _worker_init() -> None:
+    # A terminal's Ctrl-C goes to its foreground process group. Workers leave it (OSQP would
+    # otherwise catch the SIGINT and abort a QP mid-trial): the parent alone decides what
+    # stops, and stops the workers itself.
+    os.setpgrp()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def run_trial(tree: dict, source: str) -> dict:
+    """One closed-loop run without recording; returns its summary."""
+    from walkctl.cli import run_experiment  # the one place that wires a run
+
+    exp = validate_tree(tree, source)
+    return run_experiment(exp, recording=None, quiet=True)
+
+
+# --- the trials file ----------------------------------------------------------------------
+
+
+class TrialLog:
+    """Append-only JSON lines. Each record is written with one ``write`` on an O_APPEND file,
+    so a line is either all there or (after a crash mid-write) a partial last line, which
+    ``load`` drops."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def load(self) -> list[dict]:
+        if not self.path.exists():
+            return []
+        data = self.path.read_bytes()
+        records, good = [], 0
+        for line in data.splitlines(keepends=True):
+            if not line.endswith(b"\n"):
+                break  # a partial last line: the write it came from did not finish
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError:
+                break
+            good += len(line)
+        if good < len(data):
+            with self.path.open("r+b") as f:
+                f.truncate(good)
+        return records
+
+    def append(self, record: dict) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        line = (json.dumps(record, separators=(",", ":")) + "\n").encode()
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            os.write(fd, line)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+# --- one row's search ---------------------------------------------------------------------
+
+
+@dataclass
+class RowSearch:
+    row: Row
+    search: Bisection = field(init=False)
+    # values being tried: value -> seed -> survived (a seed absent = not finished)
+    open: dict[float, dict[int, bool]] = field(default_factory=dict)
+    running: set[tuple[float, int]] = field(default_factory=set)
+    trials: list[dict] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.search = Bisection(self.row.low, self.row.high, self.row.tolerance)
+
+    @property
+    def done(self) -> bool:
+        return self.search.done
+
+    def settle(self, value: float) -> bool:
+        """Resolve ``value`` if its outcome is known: any seed fell, or all survived."""
+        seeds = self.open.get(value)
+        if seeds is None:
+            return True
+        if not all(seeds.values()):
+            self.search.record(value, False)
+        elif len(seeds) == len(self.row.seeds):
+            self.search.record(value, True)
+        else:
+            return False
+        del self.open[value]
+        return True
+
+    def next_seed(self, value: float) -> int | None:
+        for seed in self.row.seeds:
+            if seed not in self.open[value] and (value, seed) not in self.running:
+                return seed
+        return None
+
+    def estimated_trials(self) -> int:
+        halvings = max(0, math.ceil(math.log2((self.row.high - self.row.low) / self.row.tolerance)))
+        return len(self.row.seeds) * (2 + halvings)
+
+
+@dataclass(frozen=True)
+class RowResult:
+    row: Row
+    limit: float | None
+    bracket: tuple[float | None, float | None]
+    status: str  # "bracketed" | "at or above high" | "below low" | "not monotone" | "unfinished"
+    trials: list[dict]
+
+    @property
+    def ratio(self) -> float | None:
+        if self.limit is None or not self.row.paper:
+            return None
+        return self.limit / self.row.paper
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "row": self.row.name,
+            "param": self.row.param_label,
+            "limit": self.limit,
+            "bracket": list(self.bracket),
+            "status": self.status,
+            "paper": self.row.paper,
+            "ratio": self.ratio,
+            "low": self.row.low,
+            "high": self.row.high,
+            "tolerance": self.row.tolerance,
+            "seeds": list(self.row.seeds),
+            "trials": len(self.trials),
+        }
+
+
+def _result(rs: RowSearch) -> RowResult:
+    s = rs.search
+    passing, failing = s.bracket
+    if not s.done:
+        status = "unfinished"
+    elif not s.monotone:
+        status = "not monotone"
+    elif passing is not None and passing >= rs.row.high:
+        status = "at or above high"
+    elif failing is not None and failing <= rs.row.low:
+        status = "below low"
+    else:
+        status = "bracketed"
+    return RowResult(rs.row, s.limit, (passing, failing), status, sorted(rs.trials, key=lambda t: t["value"]))
+
+
+# --- the scheduler ------------------------------------------------------------------------
+
+TrialCallback = Callable[[dict, bool], None]  # (record, from_resume)
+
+
+class SweepRunner:
+    def __init__(
+        self,
+        sweep: Sweep,
+        directory: Path,
+        jobs: int = 1,
+        resume: bool = False,
+        on_trial: TrialCallback | None = None,
+        run: Callable[[dict, str], dict] = run_trial,
+    ) -> None:
+        self.sweep, self.jobs = sweep, max(1, jobs)
+        self.log = TrialLog(directory / TRIALS_FILE)
+        self.on_trial = on_trial or (lambda record, cached: None)
+        self._run = run
+        self.rows = [RowSearch(row) for row in sweep.rows]
+        self.ignored = 0  # records in the file from a different definition of a row
+        existing = self.log.load()
+        if existing and not resume:
+            raise FileExistsError(
+                f"{self.log.path} already holds {len(existing)} trials of an earlier sweep: "
+                "pass --resume to continue it, or choose another --output"
+            )
+        self._cache: dict[tuple[str, float, int], dict] = {}
+        by_row = {rs.row.name: rs for rs in self.rows}
+        for record in existing:
+            rs = by_row.get(record.get("row"))
+            if rs is None or record.get("fingerprint") != rs.row.fingerprint:
+                self.ignored += 1
+                continue
+            self._cache[(rs.row.name, float(record["value"]), int(record["seed"]))] = record
+        self.resumed = len(self._cache)
+        self._replayed = False
+
+    def _replay(self) -> None:
+        """Feed the trials of the file into each row's search: resolved values are recorded,
+        values with some seeds missing are reopened (only the missing seeds run)."""
+        for rs in self.rows:
+            values = sorted({v for (name, v, _) in self._cache if name == rs.row.name})
+            for value in values:
+                rs.open[value] = {}
+                for seed in rs.row.seeds:
+                    record = self._cache.get((rs.row.name, value, seed))
+                    if record is not None:
+                        self._take(rs, value, seed, record, cached=True)
+                rs.settle(value)
+        self._replayed = True
+
+    @property
+    def trials_done(self) -> int:
+        return sum(len(rs.trials) for rs in self.rows)
+
+    @property
+    def trials_estimated(self) -> int:
+        return max(self.trials_done, sum(rs.estimated_trials() for rs in self.rows))
+
+    def _take(self, rs: RowSearch, value: float, seed: int, record: dict, cached: bool) -> None:
+        rs.trials.append(record)
+        self.on_trial(record, cached)
+        if value in rs.open:
+            rs.open[value][seed] = bool(record["survived"])
+            rs.settle(value)
+
+    def _next(self) -> tuple[RowSearch, float, int] | None:
+        order = sorted(range(len(self.rows)), key=lambda i: (len(self.rows[i].running), i))
+        for i in order:
+            rs = self.rows[i]
+            while not rs.done:
+                for value in list(rs.open):
+                    seed = rs.next_seed(value)
+                    if seed is not None:
+                        return rs, value, seed
+                value = rs.search.next_value(in_flight=list(rs.open))
+                if value is None:
+                    break
+                rs.open[value] = {}
+                for seed in rs.row.seeds:  # seeds finished before an interruption count
+                    record = self._cache.get((rs.row.name, value, seed))
+                    if record is not None:
+                        self._take(rs, value, seed, record, cached=True)
+        return None
+
+    def _record(self, rs: RowSearch, value: float, seed: int, summary: dict, wall: float) -> dict:
+        return {
+            "sweep": self.sweep.name,
+            "row": rs.row.name,
+            "fingerprint": rs.row.fingerprint,
+            "param": rs.row.param_label,
+            "value": value,
+            "seed": seed,
+            "survived": not summary["fell"],
+            "fall_time": summary["fall_time"],
+            "fall_reason": summary["fall_reason"],
+            "sim_time": summary["sim_time"],
+            "duration": rs.row.duration,
+            "wall_time": round(wall, 2),
+            "real_time_factor": summary["real_time_factor"],
+            "mean_velocity": summary["mean_velocity"],
+            "distance": summary["distance"],
+            "steps_taken": summary["steps_taken"],
+            "max_torque_ratio": summary["max_torque_ratio"],
+            "qp_failures": summary["qp_failures"],
+            "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
+
+    def run(self) -> list[RowResult]:
+        """Run to the end. On Ctrl-C: the trials already finished are in the file, the workers
+        are stopped, and KeyboardInterrupt is raised again."""
+        context = multiprocessing.get_context("spawn")  # PyBullet and Pinocchio are not fork-safe
+        pool = ProcessPoolExecutor(self.jobs, mp_context=context, initializer=_worker_init)
+        running: dict[Future, tuple[RowSearch, float, int, float]] = {}
+        if not self._replayed:
+            self._replay()
+        try:
+            while True:
+                while len(running) < self.jobs and (item := self._next()) is not None:
+                    rs, value, seed = item
+                    tree = rs.row.tree_at(value, seed)
+                    source = f"{rs.row.source} [row {rs.row.name!r}, value {value:g}, seed {seed}]"
+                    future = pool.submit(self._run, tree, source)
+                    running[future] = (rs, value, seed, time.monotonic())
+                    rs.running.add((value, seed))
+                if not running:
+                    break
+                finished, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    self._land(future, running.pop(future))
+        except KeyboardInterrupt:
+            for future in [f for f in running if f.done()]:  # landed but not yet written
+                try:
+                    self._land(future, running.pop(future))
+                except SweepError:
+                    pass
+            _stop(pool)
+            raise
+        except BaseException:
+            _stop(pool)
+            raise
+        pool.shutdown(wait=True)
+        return [_result(rs) for rs in self.rows]
+
+    def _land(self, future: Future, item: tuple[RowSearch, float, int, float]) -> None:
+        rs, value, seed, started = item
+        rs.running.discard((value, seed))
+        try:
+            summary = future.result()
+        except WalkctlError as err:
+            raise SweepError(f"row {rs.row.name!r}, value {value:g}, seed {seed}: {err}") from None
+        except Exception as err:  # a crashed worker or an unexpected error in the simulation
+            raise SweepError(f"row {rs.row.name!r}, value {value:g}, seed {seed}: {type(err).__name__}: {err}") from err
+        record = self._record(rs, value, seed, summary, time.monotonic() - started)
+        self.log.append(record)
+        self._take(rs, value, seed, record, cached=False)
+
+    def results(self) -> list[RowResult]:
+        return [_result(rs) for rs in self.rows]
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop the workers now (trials in progress are lost, never half-written)."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(timeout=5)
+    pool.shutdown(wait=False, cancel_futures=True)
