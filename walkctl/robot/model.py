@@ -8,6 +8,7 @@ The base frame is the URDF ``pelvis`` link frame (not its centre of mass).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,7 +92,11 @@ class RobotModel:
         self.sole_frame_id = {s: m.getFrameId(f"{SIDE_PREFIX[s]}_sole") for s in SIDES}
         self.total_mass = float(pin.computeTotalMass(m))
         self._zero_v = np.zeros(self.nv)
-        self._lower_triangle = np.tril_indices(self.nv, -1)
+        # flat indices of the strict lower triangle and of its mirror in the upper one
+        lower = np.tril_indices(self.nv, -1)
+        self._lower_flat = np.ravel_multi_index(lower, (self.nv, self.nv))
+        self._upper_flat = np.ravel_multi_index((lower[1], lower[0]), (self.nv, self.nv))
+        self._sole_ids = tuple((s, self.sole_frame_id[s]) for s in SIDES)
         #: v-indices of the 12 leg joints (LEG_JOINT_NAMES order).
         self.leg_v_indices = np.array([self.joints[n].idx_v for n in LEG_JOINT_NAMES])
         #: v-indices of the 16 upper-body joints, in model order.
@@ -133,7 +138,7 @@ class RobotModel:
 
 def rotation_from_quaternion_xyzw(quat: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = quat
+    x, y, z, w = quat.tolist() if isinstance(quat, np.ndarray) else quat  # Python floats: faster, same IEEE ops
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
@@ -147,7 +152,7 @@ def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio (q, v) from an :class:`~walkctl.robot.state.Observation` whose joint arrays
     are in Pinocchio order. The twist goes from world (PyBullet) to the base frame (Pinocchio)."""
     quat = np.asarray(obs.quaternion_base_in_world_xyzw, float)
-    quat = quat / np.linalg.norm(quat)
+    quat = quat / math.sqrt(quat.dot(quat))  # what np.linalg.norm computes for a vector
     rotation_base_to_world = rotation_from_quaternion_xyzw(quat)
     q = np.concatenate([obs.position_base_in_world, quat, obs.joint_positions])
     v = np.concatenate(
@@ -188,19 +193,18 @@ class RobotState:
 
 def _compute_state(self: RobotModel, q: np.ndarray, v: np.ndarray) -> RobotState:
     m, d = self.model, self.data
-    zero = self._zero_v
     mass = pin.crba(m, d, q).copy()  # Pinocchio fills the upper triangle: mirror it
-    mass[self._lower_triangle] = mass.T[self._lower_triangle]
+    flat = mass.reshape(-1)
+    flat.put(self._lower_flat, flat.take(self._upper_flat))
     nle = pin.nonLinearEffects(m, d, q, v).copy()  # h = C v + g
     pin.computeJointJacobians(m, d, q)
-    jcom = pin.jacobianCenterOfMass(m, d, q, False).copy()
+    jcom = pin.jacobianCenterOfMass(m, d, False).copy()  # from the placements just computed
     # last: kinematics with qdd = 0, so that data's accelerations are the biases (J-dot v)
-    pin.centerOfMass(m, d, q, v, zero)
+    pin.centerOfMass(m, d, q, v, self._zero_v)
     pin.updateFramePlacements(m, d)
     local = pin.ReferenceFrame.LOCAL
     transforms, jac, bias, vel = {}, {}, {}, {}
-    for side in SIDES:
-        fid = self.sole_frame_id[side]
+    for side, fid in self._sole_ids:
         transforms[side] = d.oMf[fid].copy()
         jac[side] = pin.getFrameJacobian(m, d, fid, local)
         bias[side] = pin.getFrameClassicalAcceleration(m, d, fid, local).vector.copy()

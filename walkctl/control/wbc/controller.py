@@ -11,6 +11,7 @@ import numpy as np
 
 from walkctl.control.wbc import constraints as cons
 from walkctl.control.wbc import tasks
+from walkctl.control.wbc.assembly import Assembly
 from walkctl.control.wbc.layout import Layout
 from walkctl.control.wbc.qp import QPSettings, QPWorkspace
 from walkctl.robot.model import LEG_JOINT_NAMES, SIDES, RobotModel, RobotState
@@ -57,10 +58,11 @@ def regulate_com_acceleration(acceleration: np.ndarray, friction: float) -> np.n
     (horizontal beyond the friction pyramid, vertical beyond free fall or a 1 g push)."""
     out = np.array(acceleration, dtype=float)
     limit = 0.9 * friction / math.sqrt(2.0) * GRAVITY
-    norm = float(np.linalg.norm(out[:2]))
+    horizontal = out[:2]
+    norm = math.sqrt(horizontal.dot(horizontal))  # as np.linalg.norm
     if norm > limit:
-        out[:2] *= limit / norm
-    out[2] = min(max(out[2], -0.9 * GRAVITY), GRAVITY)
+        horizontal *= limit / norm
+    out[2] = min(max(float(out[2]), -0.9 * GRAVITY), GRAVITY)
     return out
 
 
@@ -100,6 +102,8 @@ class WholeBodyController:
         self._failures_in_a_row = 0
         self.workspace: QPWorkspace | None = None
         self.relaxed_workspace: QPWorkspace | None = None
+        self._assembly: Assembly | None = None
+        self._actuated_rows = np.arange(6, model.nv)
         self._settings = settings
 
     # --- build (inspectable) ----------------------------------------------------------------
@@ -190,20 +194,30 @@ class WholeBodyController:
                 a_mask = con.G != 0 if a_mask is None else a_mask | (con.G != 0)
         return p_mask, a_mask
 
+    def _set_up(self, state: RobotState) -> None:
+        """The workspaces' fixed pattern, and the fast assembly of their values (checked against
+        ``build`` on probe states, every support, exact and relaxed)."""
+        p_mask, a_mask = self._pattern(state)
+        self.workspace = QPWorkspace(p_mask, a_mask, self._settings)
+        self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self._settings)
+        self._assembly = Assembly(self, state, *self.workspace.pattern)
+        self._assembly.check(state)
+
     # --- solve ------------------------------------------------------------------------------
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
-        objective, constraint = self.build(state, request)
         if self.workspace is None:
-            p_mask, a_mask = self._pattern(state)
-            self.workspace = QPWorkspace(p_mask, a_mask, self._settings)
-            self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self._settings)
-        x = self.workspace.solve(objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
+            self._set_up(state)
+        assembly = self._assembly
+        assembly.fill(state, request)
+        x = self.workspace.solve_values(assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper)
         status, iterations = self.workspace.last_status, self.workspace.last_iterations
         solved = x is not None
         if x is None:  # first fallback: the same physics with the contacts as a heavy task
-            objective, constraint = self.build(state, request, relaxed=True)
-            x = self.relaxed_workspace.solve(objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
+            assembly.fill(state, request, relaxed=True)
+            x = self.relaxed_workspace.solve_values(
+                assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper
+            )
         L = self.layout
         if x is not None:
             torques = self.torques_from_solution(state, x)
@@ -227,8 +241,9 @@ class WholeBodyController:
         """Eq. 2, actuated rows: tau = M_a qdd + h_a - J_a^T lambda (upper body: gravity and
         coupling compensation with its accelerations at zero)."""
         L = self.layout
-        rows = np.arange(6, self.model.nv)
-        tau = state.mass_matrix[np.ix_(rows, L.active_v)] @ x[L.qdd] + state.nonlinear_effects[rows]
+        rows = self._actuated_rows
+        tau = state.mass_matrix[6:].take(L.active_v, axis=1) @ x[L.qdd] + state.nonlinear_effects[6:]
         for side in SIDES:
-            tau -= state.jacobian_sole_local[side][:, rows].T @ x[L.wrench(side)]
+            # J[:, rows].T as a C-ordered array, as fancy indexing gives it (BLAS rounds by layout)
+            tau -= state.jacobian_sole_local[side].T.take(rows, axis=0) @ x[L.wrench(side)]
         return tau

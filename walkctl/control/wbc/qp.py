@@ -74,8 +74,9 @@ class _Pattern:
         np.take(dense.ravel(), self.rows * self.shape[1] + self.cols, out=out)
         return out
 
-    def matrix(self, dense: np.ndarray) -> sp.csc_matrix:
-        data = dense[self.rows, self.cols].copy()
+    def matrix(self, values: np.ndarray) -> sp.csc_matrix:
+        """The CSC matrix of the pattern with these values (in CSC order)."""
+        data = np.array(values, dtype=float)
         data[data == 0.0] = _TINY
         return sp.csc_matrix((data, (self.rows, self.cols)), shape=self.shape)
 
@@ -96,13 +97,13 @@ class QPWorkspace:
         self.last_status = "not run"
         self.last_iterations = 0
 
-    def _setup(self, P: np.ndarray, q: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+    def _setup(self, Px: np.ndarray, q: np.ndarray, Ax: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
         s = self.settings
         self._solver = osqp.OSQP()
         self._solver.setup(
-            self._p.matrix(np.triu(P)),
+            self._p.matrix(Px),
             q,
-            self._a.matrix(A),
+            self._a.matrix(Ax),
             lower,
             upper,
             verbose=False,
@@ -125,10 +126,25 @@ class QPWorkspace:
         upper: np.ndarray,
     ) -> np.ndarray | None:
         """Solve with the dense matrices' values at the fixed pattern; None if OSQP did not solve."""
+        return self.solve_values(self._p.values(P, self._px), q, self._a.values(A, self._ax), lower, upper)
+
+    @property
+    def pattern(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, cols) of P's stored entries (upper triangle), then of A's, in CSC order."""
+        return self._p.rows, self._p.cols, self._a.rows, self._a.cols
+
+    def solve_values(
+        self, Px: np.ndarray, q: np.ndarray, Ax: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    ) -> np.ndarray | None:
+        """As ``solve``, given the values at the pattern (``Px``: P's upper triangle, ``Ax``; in CSC
+        order). The first call sets OSQP up with them, later ones update it in place."""
         if self._solver is None:
-            self._setup(P, q, A, lower, upper)
+            self._setup(Px, q, Ax, lower, upper)
         else:
-            self._fast.update(q=q, l=lower, u=upper, Px=self._p.values(P, self._px), Ax=self._a.values(A, self._ax))
+            self._fast.update(q=q, l=lower, u=upper, Px=Px, Ax=Ax)
+        return self._result()
+
+    def _result(self) -> np.ndarray | None:
         status_val, self.last_status, self.last_iterations, x = self._fast.solve()
         if status_val not in SOLVED or x is None or not np.all(np.isfinite(x)):
             return None

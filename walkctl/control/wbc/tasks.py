@@ -3,6 +3,7 @@ weight, turned into an Objective (1/2 x^T H x + c^T x)."""
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -68,7 +69,11 @@ def force_distribution_weights(
 ) -> dict[str, float]:
     """The paper's double-support weighting (after Whitman): each foot's wrench is penalised in
     proportion to the CoM's horizontal distance from it, so the nearer foot carries more."""
-    distance = {s: float(np.linalg.norm(position_com_in_world[:2] - p[:2])) for s, p in sole_positions_in_world.items()}
+    com = position_com_in_world[:2]
+    distance = {}
+    for side, p in sole_positions_in_world.items():
+        d = com - p[:2]
+        distance[side] = math.sqrt(d.dot(d))  # as np.linalg.norm
     total = sum(distance.values())
     if total < 1e-9:
         return dict.fromkeys(distance, 0.5)
