@@ -25,6 +25,7 @@ from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 GRAVITY = 9.81
 #: Links whose ground contact is normal; any other link touching the ground is a fall.
 FOOT_LINKS = ("l_foot", "r_foot")
+_ORIGIN = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -158,6 +159,7 @@ class World:
         dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         self._base_inertial_position_in_link = np.array(dyn[3])
         self._base_inertial_quaternion_in_link = np.array(dyn[4])
+        self._quat_link_in_inertial = p.invertTransform([0, 0, 0], self._base_inertial_quaternion_in_link)[1]
         # No hidden forces: PyBullet's default 0.04 velocity damping (a property of the whole
         # multibody, set through the base) off.
         p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
@@ -170,6 +172,7 @@ class World:
         )
         servo = self.spec.servo_gains or {}
         self._servo_mask = np.array([n in servo for n in self.joint_names])
+        self._any_servo = bool(self._servo_mask.any())
         self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
         self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
         self._servo_target = np.zeros(len(self.joint_names))
@@ -224,21 +227,26 @@ class World:
         """Joint positions and velocities now. ``fresh=False`` reuses what ``observe`` read at
         this same step (the servo in ``step`` runs right after the loop's ``observe``)."""
         if fresh or self._joint_cache is None or self._joint_cache[0] != self.step_count:
-            states = p.getJointStates(self.robot, self.joint_indices, physicsClientId=self.client)
-            self._joint_cache = (self.step_count, np.array([s[0] for s in states]), np.array([s[1] for s in states]))
+            positions, velocities, _, _ = zip(
+                *p.getJointStates(self.robot, self.joint_indices, physicsClientId=self.client), strict=True
+            )
+            self._joint_cache = (self.step_count, np.array(positions), np.array(velocities))
         return self._joint_cache[1], self._joint_cache[2]
+
+    def _base_link_pose(self) -> tuple[np.ndarray, np.ndarray, tuple, np.ndarray]:
+        """The pelvis link frame: position, quaternion xyzw, and PyBullet's base (inertial) position."""
+        com_pos, quat = p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
+        # The base pose PyBullet reports is the inertial frame (CoM); the URDF link frame is offset.
+        _, quat_link = p.multiplyTransforms(_ORIGIN, quat, _ORIGIN, self._quat_link_in_inertial)
+        rot_link = _quat_to_matrix(quat_link)
+        position_link = np.array(com_pos) - rot_link @ self._base_inertial_position_in_link
+        return position_link, np.array(quat_link), com_pos
 
     def observe(self) -> Observation:
         """True state (sensor noise and delay are added by the caller)."""
-        cid, body = self.client, self.robot
         q, v = self._joint_states()
-        com_pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        lin, ang = p.getBaseVelocity(body, physicsClientId=cid)
-        # The base pose PyBullet reports is the inertial frame (CoM); the URDF link frame is offset.
-        _, quat_link_in_inertial = p.invertTransform([0, 0, 0], self._base_inertial_quaternion_in_link)
-        _, quat_link = p.multiplyTransforms([0, 0, 0], quat, [0, 0, 0], quat_link_in_inertial)
-        rot_link = _quat_to_matrix(quat_link)
-        position_link = np.array(com_pos) - rot_link @ self._base_inertial_position_in_link
+        position_link, quat_link, com_pos = self._base_link_pose()
+        lin, ang = p.getBaseVelocity(self.robot, physicsClientId=self.client)
         omega = np.array(ang)
         r = position_link - np.array(com_pos)
         linear_link = np.array(lin) + (
@@ -246,7 +254,7 @@ class World:
             omega[2] * r[0] - omega[0] * r[2],
             omega[0] * r[1] - omega[1] * r[0],
         )  # omega x r (np.cross is slow here)
-        return Observation(self.time, q, v, position_link, np.array(quat_link), linear_link, omega)
+        return Observation(self.time, q, v, position_link, quat_link, linear_link, omega)
 
     def step(self, commanded_torques: np.ndarray) -> np.ndarray:
         """Apply torques (joint order of the world) for one timestep and step. The on-board
@@ -254,7 +262,7 @@ class World:
         effort limits. Returns the torques applied [N m]."""
         cid, body = self.client, self.robot
         tau = np.asarray(commanded_torques, float).copy()
-        if self._servo_mask.any():
+        if self._any_servo:
             q, v = self._joint_states(fresh=False)
             tau += self._servo_mask * (self._servo_kp * (self._servo_target - q) - self._servo_kd * v)
         if self.spec.torque_noise_nm > 0:
@@ -307,22 +315,22 @@ class World:
 
     def link_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """URDF link frame positions (L, 3) and quaternions xyzw (L, 4), in ``link_names`` order."""
-        obs = self.observe()
+        position_base, quat_base, _ = self._base_link_pose()
         states = p.getLinkStates(self.robot, self._link_state_indices, physicsClientId=self.client)
-        positions = np.array([obs.position_base_in_world] + [s[4] for s in states])
-        quaternions = np.array([obs.quaternion_base_in_world_xyzw] + [s[5] for s in states])
+        positions = np.array([position_base] + [s[4] for s in states])
+        quaternions = np.array([quat_base] + [s[5] for s in states])
         return positions, quaternions
 
     def link_world_position(self, link: str) -> np.ndarray:
         idx = self.link_index[link]
         if idx == -1:
-            return self.observe().position_base_in_world
+            return self._base_link_pose()[0]
         return np.array(p.getLinkState(self.robot, idx, physicsClientId=self.client)[4])
 
     def link_world_rotation(self, link: str) -> np.ndarray:
         idx = self.link_index[link]
         if idx == -1:
-            return _quat_to_matrix(self.observe().quaternion_base_in_world_xyzw)
+            return _quat_to_matrix(self._base_link_pose()[1])
         return _quat_to_matrix(p.getLinkState(self.robot, idx, physicsClientId=self.client)[5])
 
     def close(self) -> None:

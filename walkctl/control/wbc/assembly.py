@@ -93,11 +93,11 @@ class Assembly:
         self.Px = np.empty(len(p_rows))
         w = wbc.weights
         base = tasks.weighted(tasks.base_angular_acceleration(probe, L, np.zeros(3)), w.base_orientation)
-        self._base_diag = np.arange(3, 6)
+        self._hqq_diag = self._hqq.reshape(-1)[:: nq + 1]  # views of the block's diagonal
+        self._hqq_base_diag = self._hqq_diag[3:6]
         self._base_h = np.diag(base.H)[3:6].copy()
         self._reg_h = np.diag(wbc._reg_qdd.H)[:nq].copy()
         self._wrench_h = {s: np.diag(wbc._wrench_unit[s].H)[self.w[s]].copy() for s in SIDES}
-        self._diag = np.arange(nq)
         self.q = np.zeros(L.n)
         # task rows (CoM: 3, foot: 6) over all the variables, zero on the wrenches
         self._task_rows = {k: np.zeros((k, L.n)) for k in (3, 6)}
@@ -141,11 +141,11 @@ class Assembly:
         # depends on where an entry falls in BLAS's blocks
         np.matmul(-2.0 * (rows.T * w.com), com_acc - state.bias_com, out=c)
         cq = c[: self.nq]
-        hqq[self._base_diag, self._base_diag] += self._base_h
+        self._hqq_base_diag += self._base_h
         cq[3:6] += (-2.0 * w.base_orientation) * (
             state.rotation_base_to_world.T @ request.angular_acceleration_base_in_world
         )
-        hqq[self._diag, self._diag] += self._reg_h
+        self._hqq_diag += self._reg_h
         soles = {s: state.transform_sole_to_world[s].translation for s in SIDES}
         share = tasks.force_distribution_weights(state.position_com_in_world, soles)
         wrench_diag = self._hww

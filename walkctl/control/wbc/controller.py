@@ -104,6 +104,7 @@ class WholeBodyController:
         self.relaxed_workspace: QPWorkspace | None = None
         self._assembly: Assembly | None = None
         self._actuated_rows = np.arange(6, model.nv)
+        self._neg_effort_limit = -model.effort_limit
         self._settings = settings
 
     # --- build (inspectable) ----------------------------------------------------------------
@@ -221,9 +222,8 @@ class WholeBodyController:
         L = self.layout
         if x is not None:
             torques = self.torques_from_solution(state, x)
-            limit = self.model.effort_limit
-            if np.all(np.isfinite(torques)):
-                torques = np.clip(torques, -limit, limit)
+            if np.isfinite(torques).all():
+                torques = np.minimum(np.maximum(torques, self._neg_effort_limit), self.model.effort_limit)  # clip
                 self._last_good, self._failures_in_a_row = torques, 0
                 qdd = np.zeros(self.model.nv)
                 qdd[L.active_v] = x[L.qdd]
