@@ -175,7 +175,7 @@ class ClosedLoop:
             mpc.add(out.mpc_ms)
             wbc.add(out.wbc_ms)
             summary.qp_failures += int(out.qp_failed)
-            ratio = float(np.max(np.abs(out.torques) / self.effort_limit))
+            ratio = float((np.abs(out.torques) / self.effort_limit).max())
             max_ratio = max(max_ratio, ratio)
             if out.touchdown is not None:
                 summary.steps_taken += 1

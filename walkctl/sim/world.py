@@ -153,6 +153,7 @@ class World:
         self.joint_names = list(joint_names)
         self.joint_indices = [by_name[n] for n in self.joint_names]
         self.effort_limit = np.array([self.effort_limit_by_name[n] for n in self.joint_names])
+        self._neg_effort_limit = -self.effort_limit
         self.link_names = list(self.link_index)
         self._link_state_indices = [self.link_index[n] for n in self.link_names[1:]]
         self.foot_link_indices = {self.link_index[n] for n in FOOT_LINKS}
@@ -267,7 +268,7 @@ class World:
             tau += self._servo_mask * (self._servo_kp * (self._servo_target - q) - self._servo_kd * v)
         if self.spec.torque_noise_nm > 0:
             tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
-        tau = np.clip(tau, -self.effort_limit, self.effort_limit)
+        tau = np.minimum(np.maximum(tau, self._neg_effort_limit), self.effort_limit)  # = np.clip
         p.setJointMotorControlArray(
             body, self.joint_indices, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=cid
         )
