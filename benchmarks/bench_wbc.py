@@ -45,6 +45,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"whole-body QP per tick [ms], {args.seconds:g} s of recorded states")
     print(f"{'run':16s} {'mean':>7s} {'p50':>7s} {'p99':>7s}  failures  OSQP iterations (mean)")
+    assembly = []
     for name, experiment, overrides in (
         ("stand", "stand.yaml", ()),
         ("walk 0.3 m/s", "walk.yaml", ("controller.v_ref=[0.3,0]",)),
@@ -59,6 +60,21 @@ def main() -> None:
             iterations.append(result.iterations)
             failures += not result.solved
         print(f"{name:16s} {stats(np.array(times))}  {failures:8d}  {np.mean(iterations):.1f}")
+        assembly.append((name, wbc, problems))
+    print("\nthe QP's values per tick [ms]: build() (dense reference, gathered) vs Assembly.fill (the solve path)")
+    for name, wbc, problems in assembly:
+        ws = wbc.workspace
+        build_ms, fill_ms = [], []
+        for state, request in problems:
+            start = time.perf_counter()
+            objective, constraint = wbc.build(state, request)
+            ws._p.values(objective.H, ws._px)
+            ws._a.values(constraint.G, ws._ax)
+            mid = time.perf_counter()
+            wbc._assembly.fill(state, request)
+            fill_ms.append((time.perf_counter() - mid) * 1e3)
+            build_ms.append((mid - start) * 1e3)
+        print(f"{name:16s} build {stats(np.array(build_ms))}   fill {stats(np.array(fill_ms))}")
 
 
 if __name__ == "__main__":
