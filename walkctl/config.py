@@ -95,6 +95,13 @@ class WorldConfig(_Frozen):
         return value
 
 
+class StateFilterConfig(_Frozen):
+    """The controller's complementary filter on joint and IMU readings (0 and 0: off)."""
+
+    position_tau: float = Field(default=0.05, ge=0.0, le=1.0, description="angle averaging [s]")
+    velocity_tau: float = Field(default=0.002, ge=0.0, le=0.1, description="rate low-pass [s]")
+
+
 class ControllerConfig(_Frozen):
     v_ref: tuple[float, float] = (0.0, 0.0)
     step_period: float = Field(default=0.5, gt=0.0, le=2.0, description="T, single support [s]")
@@ -103,6 +110,7 @@ class ControllerConfig(_Frozen):
     com_height: float = Field(default=1.05, gt=0.5, le=1.3, description="z0 of the LIPM [m]")
     position_feedback: bool = False
     mode: Literal["walk", "stand"] = "walk"
+    state_filter: StateFilterConfig = StateFilterConfig()
 
 
 class PushConfig(_Frozen):

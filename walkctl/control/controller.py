@@ -48,13 +48,20 @@ class ControlOutput:
 
 
 def build_controller(model: RobotModel, config: ControllerConfig, friction: float, timestep: float = 0.001):
-    """The controller for ``config.mode``: ``stand`` (double-support balance) or ``walk``."""
+    """The controller for ``config.mode``: ``stand`` (double-support balance) or ``walk``,
+    reading its observations through the state filter (``config.state_filter``)."""
+    from walkctl.control.estimator import FilterConfig, FilteredController, StateFilter
     from walkctl.control.stand import StandController
     from walkctl.control.wbc.controller import WholeBodyController
 
     wbc = WholeBodyController(model, friction)
     if config.mode == "stand":
-        return StandController(model, wbc)
-    from walkctl.control.walk import WalkController
+        inner = StandController(model, wbc)
+    else:
+        from walkctl.control.walk import WalkController
 
-    return WalkController(model, wbc, config, timestep)
+        inner = WalkController(model, wbc, config, timestep)
+    state_filter = StateFilter(
+        FilterConfig(config.state_filter.position_tau, config.state_filter.velocity_tau), timestep
+    )
+    return FilteredController(inner, state_filter) if state_filter.enabled else inner

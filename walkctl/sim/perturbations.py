@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from walkctl import WalkctlError
+from walkctl.robot.rotations import quat_from_rotation_vector, quat_mul_xyzw
 from walkctl.robot.state import Observation
 
 # --- pushes -----------------------------------------------------------------------------------
@@ -37,27 +38,6 @@ def active_pushes(pushes: Sequence[Push], time: float) -> list[Push]:
 
 
 # --- sensing ----------------------------------------------------------------------------------
-
-
-def _quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ]
-    )
-
-
-def small_rotation_quaternion(rotation_vector: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(rotation_vector))
-    if angle < 1e-12:
-        return np.array([0.0, 0.0, 0.0, 1.0])
-    axis = rotation_vector / angle
-    return np.concatenate([axis * math.sin(angle / 2), [math.cos(angle / 2)]])
 
 
 class SensorNoise:
@@ -94,7 +74,7 @@ class SensorNoise:
         )
         quat, omega = obs.quaternion_base_in_world_xyzw, obs.angular_velocity_base_in_world
         if self.sigma_position:
-            quat = _quat_mul_xyzw(small_rotation_quaternion(self.rng.normal(0.0, self.sigma_position, 3)), quat)
+            quat = quat_mul_xyzw(quat_from_rotation_vector(self.rng.normal(0.0, self.sigma_position, 3)), quat)
         if self.sigma_velocity:
             omega = omega + self.rng.normal(0.0, self.sigma_velocity, 3)
         return replace(
