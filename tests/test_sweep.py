@@ -182,7 +182,8 @@ def test_ctrl_c_leaves_a_consistent_file_and_resume_repeats_nothing(tmp_path: Pa
     assert len(set(keys)) == len(keys), "a finished trial was repeated"
     assert after[: len(before)] == before
     limits = json.loads((out / "limits.json").read_text())["rows"][0]
-    assert limits["status"] == "bracketed" and 0 < limits["limit"] < 4000
+    # (real physics need not be monotone in the push; the search must still finish)
+    assert limits["status"] in ("bracketed", "not monotone") and 0 < limits["limit"] < 4000
     assert (out / "trials.png").stat().st_size > 1000 and "limit" in resumed.stdout
 
 

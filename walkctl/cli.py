@@ -269,27 +269,32 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
 
 
 class _Sampler:
-    """Turns the loop's state into the recorder's TickSample (link poses every 10th tick)."""
+    """Turns the loop's state into the recorder's TickSample (link poses every 10th tick, the
+    swing arc every 50th)."""
 
     def __init__(self, model) -> None:
-        self.model = model
-        self.count = 0
-        self._poses = None
-
-    def __call__(self, world, obs, out, leg_index):
-        import pinocchio as pin
+        import pinocchio
 
         from walkctl.record.sample import TickSample
         from walkctl.robot.model import state_from_observation
 
+        self.model = model
+        self.count = 0
+        self._poses = None
+        self._arc = None
+        # imported here, not at the top, to keep `walkctl --help` fast
+        self._pin, self._state_from_observation, self._sample = pinocchio, state_from_observation, TickSample
+
+    def __call__(self, world, obs, out, leg_index):
         if self._poses is None or self.count % 10 == 0:
             self._poses = world.link_poses()
+        if self.count % 50 == 0:  # the swing arc at 20 Hz: it moves slowly, its points cost
             self._arc = out.swing_arc.points() if out.swing_arc is not None else None
         self.count += 1
-        q, v = state_from_observation(obs)
-        pin.centerOfMass(self.model.model, self.model.data, q, v)
+        q, v = self._state_from_observation(obs)
+        self._pin.centerOfMass(self.model.model, self.model.data, q, v)
         pushes = world.push_arrows()
-        return TickSample(
+        return self._sample(
             time=world.time,
             link_positions_in_world=self._poses[0],
             link_quaternions_xyzw_in_world=self._poses[1],
