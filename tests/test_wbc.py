@@ -48,8 +48,10 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
     for side in SIDES:
         fx, fy, fz, tx, ty, tz = lam[side]
         if request.in_contact[side]:
+            # a stance foot does not accelerate, but for the decay of the velocity the model sees
             acc = state.jacobian_sole_local[side] @ qdd + state.bias_sole_local[side]
-            assert np.max(np.abs(acc)) < 1e-6
+            target = -wbc.contact_damping * state.velocity_sole_local[side]
+            assert np.max(np.abs(acc - target)) < 1e-6
             assert fz >= -1e-6
             assert abs(fx) <= mu * fz + 1e-6 and abs(fy) <= mu * fz + 1e-6
             assert abs(tx) <= FOOT_WIDTH / 2 * fz + 1e-6 and abs(ty) <= FOOT_LENGTH / 2 * fz + 1e-6

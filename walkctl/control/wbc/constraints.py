@@ -48,12 +48,17 @@ def joint_torque_limits(state: RobotState, layout: Layout, leg_v: np.ndarray, ef
     return Constraint(G, -effort_limit - h, effort_limit - h)
 
 
-def contact_acceleration(state: RobotState, layout: Layout, side: str, in_contact: bool) -> Constraint:
-    """Eq. 3 with xdd = 0 for a stance foot; free (infinite bounds, same pattern) in swing."""
+def contact_acceleration(
+    state: RobotState, layout: Layout, side: str, in_contact: bool, damping: float = 0.0
+) -> Constraint:
+    """Eq. 3 for a stance foot, J qdd + Jdot v = -damping J v: xdd = 0 when the measured foot
+    is still, and any velocity the model sees at a foot that the ground holds (an error of
+    the model or the sensors) decays instead of drifting the posture. Free (infinite bounds,
+    same pattern) in swing."""
     G = np.zeros((6, layout.n))
     G[:, layout.qdd] = state.jacobian_sole_local[side][:, layout.active_v]
     if in_contact:
-        target = -state.bias_sole_local[side]
+        target = -state.bias_sole_local[side] - damping * state.velocity_sole_local[side]
         return Constraint(G, target, target)
     return Constraint(G, np.full(6, -INF), np.full(6, INF))
 

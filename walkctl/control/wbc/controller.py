@@ -92,6 +92,7 @@ class WholeBodyController:
         knees = [i for i, n in enumerate(LEG_JOINT_NAMES) if n.endswith("_kny")]
         self.leg_lower[knees] = np.maximum(self.leg_lower[knees], min_knee_flexion)
         self.limit_horizon = 0.05  # [s]
+        self.contact_damping = 20.0  # [1/s] stance-foot velocity the model sees decays at this rate
         self.limit_acceleration = 400.0  # [rad/s^2]
         self.fallback_decay = fallback_decay
         self._reg_qdd = tasks.weighted(
@@ -157,7 +158,10 @@ class WholeBodyController:
         constraint = cons.stack(
             [
                 cons.floating_base_dynamics(state, L),
-                *[cons.contact_acceleration(state, L, s, request.in_contact[s] and not relaxed) for s in SIDES],
+                *[
+                    cons.contact_acceleration(state, L, s, request.in_contact[s] and not relaxed, self.contact_damping)
+                    for s in SIDES
+                ],
                 *[cons.contact_wrench(L, s, self.cone, request.in_contact[s], self.max_normal_force) for s in SIDES],
                 cons.joint_torque_limits(state, L, self.model.leg_v_indices, self.leg_effort),
                 cons.joint_position_limits(
