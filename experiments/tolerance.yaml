@@ -10,18 +10,18 @@ seeds: 1
 set: {duration: 30.0}
 rows:
   # Table I: maximum tolerable noise (zero-mean Gaussian, std sigma)
-  - {name: "position noise [deg]", param: perturbations.noise.position_deg, low: 0, high: 8, tolerance: 0.1, paper: 1.8}
-  - {name: "velocity noise [deg/s]", param: perturbations.noise.velocity_deg_s, low: 0, high: 60, tolerance: 0.5, paper: 9.9}
-  - {name: "torque noise [N m]", param: perturbations.noise.torque_nm, low: 0, high: 40, tolerance: 0.5, paper: 3}
+  - {name: "position noise [deg]", param: perturbations.noise.position_deg, low: 0, high: 8, tolerance: 0.2, paper: 1.8}
+  - {name: "velocity noise [deg/s]", param: perturbations.noise.velocity_deg_s, low: 0, high: 60, tolerance: 1, paper: 9.9}
+  - {name: "torque noise [N m]", param: perturbations.noise.torque_nm, low: 0, high: 40, tolerance: 1, paper: 3}
   # Table II: maximum mass added to links in the simulator only (model error)
-  - {name: "pelvis mass [kg]", param: robot.added_mass.pelvis, low: 0, high: 40, tolerance: 0.5, paper: 3}
-  - {name: "left thigh mass [kg]", param: robot.added_mass.l_uleg, low: 0, high: 40, tolerance: 0.5, paper: 5}
-  - {name: "left foot mass [kg]", param: robot.added_mass.l_foot, low: 0, high: 20, tolerance: 0.25, paper: 3}
+  - {name: "pelvis mass [kg]", param: robot.added_mass.pelvis, low: 0, high: 40, tolerance: 1, paper: 3}
+  - {name: "left thigh mass [kg]", param: robot.added_mass.l_uleg, low: 0, high: 40, tolerance: 1, paper: 5}
+  - {name: "left foot mass [kg]", param: robot.added_mass.l_foot, low: 0, high: 20, tolerance: 0.5, paper: 3}
   - name: "both feet mass [kg each]"
     param: [robot.added_mass.l_foot, robot.added_mass.r_foot]
     low: 0
     high: 20
-    tolerance: 0.25
+    tolerance: 0.5
     paper: 3
   # Sec. IV-D: left thigh longer and left shank shorter by the same amount
   - name: "left thigh +L, shank -L [m]"
