@@ -92,7 +92,8 @@ class WholeBodyController:
         knees = [i for i, n in enumerate(LEG_JOINT_NAMES) if n.endswith("_kny")]
         self.leg_lower[knees] = np.maximum(self.leg_lower[knees], min_knee_flexion)
         self.limit_horizon = 0.05  # [s]
-        self.contact_damping = 20.0  # [1/s] stance-foot velocity the model sees decays at this rate
+        # [1/s] rate at which a stance-foot velocity the model sees decays; off: see docs/wbc.md
+        self.contact_damping = 0.0
         self.limit_acceleration = 400.0  # [rad/s^2]
         self.fallback_decay = fallback_decay
         self._reg_qdd = tasks.weighted(
