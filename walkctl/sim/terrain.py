@@ -45,6 +45,10 @@ class HeightGrid:
         return vertices, triangles
 
 
+#: [m] the rough terrain is level within this radius of the origin, fully rough beyond the blend
+START_PAD, START_BLEND = 0.5, 1.5
+
+
 def _grid_axes(x_range: tuple[float, float], y_range: tuple[float, float], cell: float) -> tuple[np.ndarray, ...]:
     return (np.arange(x_range[0], x_range[1] + cell / 2, cell), np.arange(y_range[0], y_range[1] + cell / 2, cell))
 
@@ -58,7 +62,10 @@ def rough_heights(
     seed: int,
 ) -> HeightGrid:
     """A smooth random surface: a sum of random-phase plane waves around ``wavelength``,
-    scaled so that max - min height over the grid equals ``amplitude``; zero mean."""
+    zero mean, scaled so that max - min height over the grid equals ``amplitude``; level
+    within ``START_PAD`` of the origin (where the robot starts, standing: flat feet on a tilted
+    patch start it on the soles' edges), blending smoothly into the surface by
+    ``START_BLEND``. The pad's height is the surface's at the origin (it may start on a hill)."""
     rng = np.random.default_rng(seed)
     xs, ys = _grid_axes(x_range, y_range, cell)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
@@ -67,6 +74,11 @@ def rough_heights(
         k = 2 * math.pi / (wavelength * rng.uniform(0.7, 1.4))
         theta = rng.uniform(0, 2 * math.pi)
         z += np.cos(k * (math.cos(theta) * gx + math.sin(theta) * gy) + rng.uniform(0, 2 * math.pi))
+    z -= z.mean()
+    r = np.hypot(gx, gy)
+    s = np.clip((r - START_PAD) / (START_BLEND - START_PAD), 0.0, 1.0)
+    z_origin = HeightGrid(float(xs[0]), float(ys[0]), cell, z).height_at(0.0, 0.0)
+    z = z_origin + (3 * s**2 - 2 * s**3) * (z - z_origin)
     z -= z.mean()
     span = float(z.max() - z.min())
     z *= amplitude / span if span > 0 else 0.0
