@@ -125,7 +125,7 @@ def plot_trials(path: Path, name: str, results: list[RowResult]) -> Path | None:
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     fig.suptitle(f"sweep {name}: trials", fontsize=11)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
