@@ -136,7 +136,7 @@ def _tiny(tmp_path: Path) -> Path:
         yaml.safe_dump(
             {
                 "name": "tiny",
-                "duration": 0.6,
+                "duration": 1.5,
                 "controller": {"mode": "stand"},
                 "perturbations": {
                     "pushes": [{"start": 0.1, "duration": 0.3, "force": [0.0, 0.0, 0.0], "link": "pelvis"}]
@@ -155,7 +155,7 @@ def _spawned_workers() -> set[int]:
 def test_ctrl_c_leaves_a_consistent_file_and_resume_repeats_nothing(tmp_path: Path) -> None:
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "walkctl", "sweep", str(_tiny(tmp_path)), "--param", "perturbations.pushes.0.force.0"]
-    cmd += ["--low", "0", "--high", "4000", "--tolerance", "50", "--jobs", "2", "--output", str(out)]
+    cmd += ["--low", "0", "--high", "4000", "--tolerance", "2", "--jobs", "2", "--output", str(out)]
     # a new session stands in for the terminal: Ctrl-C signals its whole foreground group
     workers_before = _spawned_workers()
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
