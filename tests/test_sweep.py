@@ -158,7 +158,16 @@ def test_ctrl_c_leaves_a_consistent_file_and_resume_repeats_nothing(tmp_path: Pa
     cmd += ["--low", "0", "--high", "4000", "--tolerance", "2", "--jobs", "2", "--output", str(out)]
     # a new session stands in for the terminal: Ctrl-C signals its whole foreground group
     workers_before = _spawned_workers()
-    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    # (as in a terminal, SIGINT at its default even if this test runs where it is ignored, e.g.
+    # under nohup or as a background job: an ignored SIGINT at start-up means no KeyboardInterrupt)
+    proc = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     trials = out / TRIALS_FILE
     deadline = time.monotonic() + 120
     while not (trials.exists() and len(trials.read_bytes().splitlines()) >= 2):
