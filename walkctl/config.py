@@ -188,16 +188,21 @@ def format_validation_error(err: ValidationError, source: str) -> str:
     return "\n".join(lines)
 
 
-def apply_override(tree: dict, assignment: str) -> None:
-    """Apply one ``--set PATH=VALUE`` (VALUE parsed as YAML) to the raw experiment tree."""
+def parse_override(assignment: str) -> tuple[str, Any]:
+    """``--set PATH=VALUE`` -> (PATH, VALUE parsed as YAML)."""
     if "=" not in assignment:
         raise ConfigError(f"--set {assignment!r}: expected PATH=VALUE, e.g. controller.v_ref=[0.3,0]")
     path, _, text = assignment.partition("=")
     try:
-        value = yaml.safe_load(text)
+        return path.strip(), yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"--set {path}: value {text!r} is not valid YAML ({exc.__class__.__name__})") from None
-    set_path(tree, path.strip(), value, origin="--set ")
+
+
+def apply_override(tree: dict, assignment: str) -> None:
+    """Apply one ``--set PATH=VALUE`` (VALUE parsed as YAML) to the raw experiment tree."""
+    path, value = parse_override(assignment)
+    set_path(tree, path, value, origin="--set ")
 
 
 def set_path(tree: dict, path: str, value: Any, origin: str = "") -> None:

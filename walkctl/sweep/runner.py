@@ -232,8 +232,7 @@ class SweepRunner:
                 for seed in rs.row.seeds:
                     record = self._cache.get((rs.row.name, value, seed))
                     if record is not None:
-                        self._take(rs, value, seed, record, cached=True)
-                rs.settle(value)
+                        self._take(rs, value, seed, record, cached=True)  # settles the value if it can
         self._replayed = True
 
     @property
@@ -263,11 +262,7 @@ class SweepRunner:
                 value = rs.search.next_value(in_flight=list(rs.open))
                 if value is None:
                     break
-                rs.open[value] = {}
-                for seed in rs.row.seeds:  # seeds finished before an interruption count
-                    record = self._cache.get((rs.row.name, value, seed))
-                    if record is not None:
-                        self._take(rs, value, seed, record, cached=True)
+                rs.open[value] = {}  # (every value of the trials file was reopened by _replay)
         return None
 
     def _record(self, rs: RowSearch, value: float, seed: int, summary: dict, wall: float) -> dict:
@@ -341,9 +336,6 @@ class SweepRunner:
         record = self._record(rs, value, seed, summary, time.monotonic() - started)
         self.log.append(record)
         self._take(rs, value, seed, record, cached=False)
-
-    def results(self) -> list[RowResult]:
-        return [_result(rs) for rs in self.rows]
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:

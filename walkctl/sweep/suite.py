@@ -19,7 +19,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from walkctl.config import ConfigError, Experiment, read_tree, set_path, validate_tree
+from walkctl.config import ConfigError, Experiment, parse_override, read_tree, set_path, validate_tree
 
 
 class _Strict(BaseModel):
@@ -235,15 +235,7 @@ def single_sweep(
         raise ConfigError(f"--tolerance must be > 0 (given: {tolerance:g})")
     if seeds < 1:
         raise ConfigError(f"--seeds must be at least 1 (given: {seeds})")
-    sets: dict[str, Any] = {}
-    for assignment in overrides:
-        path, eq, text = assignment.partition("=")
-        if not eq:
-            raise ConfigError(f"--set {assignment!r}: expected PATH=VALUE, e.g. controller.v_ref=[0.3,0]")
-        try:
-            sets[path.strip()] = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise ConfigError(f"--set {path}: value {text!r} is not valid YAML") from None
+    sets = dict(parse_override(assignment) for assignment in overrides)
     tol = tolerance if tolerance is not None else (high - low) / 32
     name = read_tree(experiment)["name"] if experiment.is_file() else experiment.stem
     row = _resolve_row(param, experiment, sets, param, low, high, tol, seeds, None, "--param")

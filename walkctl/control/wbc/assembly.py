@@ -184,7 +184,8 @@ class Assembly:
                 if contact[side]:
                     rows = self.rows_acc[side]
                     np.negative(state.bias_sole_local[side], out=lo[rows])
-                    lo[rows] -= wbc.contact_damping * state.velocity_sole_local[side]
+                    if wbc.contact_damping:  # off by default: no work at 1 kHz
+                        lo[rows] -= wbc.contact_damping * state.velocity_sole_local[side]
                     up[rows] = lo[rows]
         h_leg = h.take(self.leg_v)
         np.subtract(self._neg_effort, h_leg, out=lo[self.rows_tau])
