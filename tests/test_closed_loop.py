@@ -126,3 +126,18 @@ def test_the_experiment_chooses_the_robot_model(tmp_path: Path, monkeypatch) -> 
     monkeypatch.setattr(model_module.RobotModel, "__init__", spy)
     _run("stand", "robot.model=atlas_copy", duration=0.05)
     assert loaded[0] == "atlas_copy.urdf"
+
+
+@pytest.mark.slow
+def test_walks_up_a_constant_slope_with_the_feet_flat_on_it() -> None:
+    """The swing foot lands on the plane of the stance sole, not level: 0.06 rad (3.4 deg) up.
+    With the feet held level (the code before ground-following) the robot fell on 0.02 rad."""
+    summary = _run(
+        "walk",
+        "controller.v_ref=[0.3,0]",
+        "world.terrain={kind: slope, start: 0.3, increment: 0.06, every: 100.0, max: 0.06}",
+        duration=12.0,
+    )
+    assert not summary["fell"], summary["fall_reason"]
+    assert summary["distance"][0] > 2.3
+    assert summary["max_torque_ratio"] <= 1.0

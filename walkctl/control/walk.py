@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from walkctl.config import ControllerConfig
 from walkctl.control.controller import ControlOutput
@@ -30,12 +31,22 @@ class WalkGains:
     com_height: PDGains = PDGains.critical(30.0)
     com_double_support: PDGains = PDGains.critical(60.0)  # standing and weight shift
     torso: PDGains = PDGains.critical(20.0)
-    swing_position: PDGains = PDGains.critical(900.0)
+    swing_position: PDGains = PDGains.critical(900.0)  # at touchdown
+    swing_position_liftoff_kp: float = 400.0  # [1/s^2] at lift-off; critically damped in between
     swing_orientation: PDGains = PDGains.critical(400.0)
     swing_height: float = 0.07  # apex clearance [m]
     v_ref_rate: float = 0.25  # [m/s^2] how fast the commanded velocity ramps up from rest
     freeze_before_touchdown: float = 0.1  # [s] P[1] stops moving this long before touchdown
-    landing_depth: float = 0.005  # the arc ends this far below the stance sole's height [m]
+    landing_depth: float = 0.005  # the arc ends this far below the ground plane's height [m]
+    early_contact: float = 0.002  # [m] late in the swing, a sole held this far above its arc has
+    # touched down: it is a contact from then to the scheduled switch (0 turns this off)
+    early_contact_speed: float = 0.03  # [m/s] ... and has stopped descending faster than this
+    early_contact_after: float = 0.6  # fraction of the swing after which a touchdown is looked for
+    follow_ground: bool = True  # land on the plane of the stance sole (slopes), else level at its height
+    ground_sample_time: float = 0.05  # [s] after touchdown the stance sole starts to give the ground's tilt
+    ground_still_rate: float = 0.3  # [rad/s] ... while it turns slower than this
+    ground_tau: float = 0.02  # [s] low-pass of the tilt estimate
+    max_ground_tilt: float = 0.15  # [rad] a larger stance-sole tilt is taken as this much
 
 
 @dataclass
@@ -44,8 +55,10 @@ class _Step:
     stance: str
     stance_sole_in_world: np.ndarray
     arc: SwingArc
+    rotation_swing_at_liftoff: np.ndarray  # (3, 3) sole to world
     com_at_start: np.ndarray = field(default_factory=lambda: np.zeros(2))
     start_time: float = 0.0
+    landed_early: bool = False
 
 
 class WalkController:
@@ -68,6 +81,7 @@ class WalkController:
         self._plan = None
         self._ground_z = 0.0
         self._v_command = np.zeros(2)
+        self._ground_normal = np.array([0.0, 0.0, 1.0])  # world; from the last settled stance sole
 
     # --- helpers ------------------------------------------------------------------------------
 
@@ -103,7 +117,39 @@ class WalkController:
         target = start.copy()
         duration = self.gait.step_duration(index)
         arc = SwingArc(start, target, duration, self.gains.swing_height)
-        return _Step(index, stance, stance_sole, arc, state.position_com_in_world[:2].copy(), now)
+        rotation = state.transform_sole_to_world[swing].rotation.copy()
+        return _Step(index, stance, stance_sole, arc, rotation, state.position_com_in_world[:2].copy(), now)
+
+    def _track_ground(self, state: RobotState, stance: str) -> None:
+        """The ground's tilt as the settled stance sole sees it: a sole held flat on the ground
+        lies in its plane. Followed (low-passed over ``ground_tau``) only while the sole is
+        still, from ``ground_sample_time`` after touchdown: a foot landing on its edge or
+        tipping on it is not taken for the ground. Bounded by ``max_ground_tilt``; horizontal
+        with ``follow_ground`` off."""
+        g = self.gains
+        if not g.follow_ground:
+            return
+        omega = state.velocity_sole_local[stance][3:]
+        if float(omega @ omega) > g.ground_still_rate**2:
+            return
+        normal = state.transform_sole_to_world[stance].rotation[:, 2]
+        tilt = float(np.arccos(min(normal[2], 1.0)))
+        if tilt > g.max_ground_tilt:
+            horizontal = normal[:2] / np.linalg.norm(normal[:2])
+            normal = np.array([*(np.sin(g.max_ground_tilt) * horizontal), np.cos(g.max_ground_tilt)])
+        estimate = self._ground_normal + min(1.0, self.dt / g.ground_tau) * (normal - self._ground_normal)
+        self._ground_normal = estimate / np.linalg.norm(estimate)
+
+    def _ground_plane(self, state: RobotState, stance: str) -> tuple[np.ndarray, np.ndarray]:
+        """The ground under the next footsteps: (a point, unit normal) in world, the plane of
+        the last sampled tilt through the stance sole's centre."""
+        return state.transform_sole_to_world[stance].translation, self._ground_normal
+
+    def _landing_rotation(self, normal: np.ndarray) -> np.ndarray:
+        """Sole to world at touchdown: flat on the plane of ``normal``, along the heading."""
+        x = self._heading[:, 0] - normal * float(self._heading[:, 0] @ normal)
+        x /= np.linalg.norm(x)
+        return np.column_stack([x, np.cross(normal, x), normal])
 
     # --- the tick -------------------------------------------------------------------------------
 
@@ -141,6 +187,8 @@ class WalkController:
                     self.speed.reset(now, state.position_com_in_world[:2])
                 self._step = self._begin_step(state, phase.step, phase.stance, now)
             step = self._step
+            if phase.time_in_mode >= self.gains.ground_sample_time:
+                self._track_ground(state, step.stance)
             t_mpc = time.perf_counter()
             ramp = min(
                 1.0,
@@ -163,9 +211,11 @@ class WalkController:
             )
             mpc_ms = (time.perf_counter() - t_mpc) * 1e3
             self._plan = plan
+            origin, normal = self._ground_plane(state, step.stance)
+            heights = origin[2] - (plan.footsteps - origin[:2]) @ normal[:2] / normal[2]
             step.arc.target_in_world[:2] = plan.footsteps[0]
-            step.arc.target_in_world[2] = step.stance_sole_in_world[2] - self.gains.landing_depth
-            planned = np.column_stack([plan.footsteps, np.full(len(plan.footsteps), step.stance_sole_in_world[2])])
+            step.arc.target_in_world[2] = heights[0] - self.gains.landing_depth
+            planned = np.column_stack([plan.footsteps, heights])
             request = self._single_support(state, step, phase.time_in_mode)
         result = self.wbc.solve(state, request)
         total_ms = (time.perf_counter() - start) * 1e3
@@ -193,11 +243,37 @@ class WalkController:
         # swing foot: arc reference + PD, expressed in the sole frame for the QP
         position, velocity, feedforward = step.arc.reference(time_in_step)
         transform = state.transform_sole_to_world[swing]
+        if (
+            not step.landed_early
+            and g.early_contact > 0
+            and time_in_step > g.early_contact_after * step.arc.duration
+            and transform.translation[2] - position[2] > g.early_contact
+            and float(transform.rotation[2] @ state.velocity_sole_local[swing][:3]) > -g.early_contact_speed
+        ):
+            step.landed_early = True  # the ground holds the foot up: it has landed
+        if step.landed_early:
+            return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
         rotation = transform.rotation
         twist_local = state.velocity_sole_local[swing]
         velocity_world = rotation @ twist_local[:3]
         omega_world = rotation @ twist_local[3:]
-        linear = position_pd(g.swing_position, transform.translation, velocity_world, position, velocity, feedforward)
-        angular = orientation_pd(g.swing_orientation, rotation, omega_world, self._heading)
+        # the swing foot's stiffness grows over the swing (minimum-jerk blend): soft at lift-off,
+        # when a stiff foot loop with a sensing delay shakes the stance foot loose (10.7 ms
+        # delay: the stance foot slid at the first lift-off), stiff at touchdown, where the
+        # landing place matters (a soft foot throughout fails the Fig. 4 pushes)
+        s_swing = min(time_in_step / step.arc.duration, 1.0)
+        kp = g.swing_position_liftoff_kp + (g.swing_position.kp - g.swing_position_liftoff_kp) * (
+            10 * s_swing**3 - 15 * s_swing**4 + 6 * s_swing**5
+        )
+        gains = PDGains.critical(kp)
+        linear = position_pd(gains, transform.translation, velocity_world, position, velocity, feedforward)
+        # orientation: from the lift-off attitude to flat on the ground plane, over the planar
+        # part of the arc (a foot flat on a slope is not turned level into the slope)
+        _, normal = self._ground_plane(state, step.stance)
+        start, end = step.rotation_swing_at_liftoff, self._landing_rotation(normal)
+        s = min(time_in_step / (step.arc.duration * step.arc.planar_share), 1.0)
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        target = start @ pin.exp3(blend * pin.log3(start.T @ end))
+        angular = orientation_pd(g.swing_orientation, rotation, omega_world, target)
         swing_acc = np.concatenate([rotation.T @ linear, rotation.T @ angular])
         return WbcRequest({step.stance: True, swing: False}, com, self._upright_torso(state), {swing: swing_acc})
