@@ -1,0 +1,161 @@
+"""Fingerprint of closed-loop runs, to check that a performance change leaves the results
+bitwise unchanged.
+
+    PYTHONPATH=. python benchmarks/identity.py OUT.json [--seconds 6]
+    python benchmarks/identity.py --compare A.json B.json
+
+For each scenario it runs ``cli.run_experiment`` as ``walkctl run`` does, with the controller's
+commanded torques of every tick hashed (SHA-256 of their bytes, in tick order) and, with
+recording on, every TickSample the recorder receives (all fields but the wall-clock timings).
+The summary is kept without its wall-clock fields. Two fingerprints are equal only if every
+tick's torques are bitwise equal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+WALL_CLOCK_FIELDS = ("wall_time", "real_time_factor", "tick_ms", "mpc_ms", "wbc_ms", "recording")
+
+SCENARIOS = {
+    "walk": ("walk.yaml", []),
+    "walk_recorded": ("walk.yaml", []),
+    "stand": ("stand.yaml", []),
+    # sensor and torque noise and a push while walking (with the delay too it falls at 0.5 s)
+    "perturbed": (
+        "walk.yaml",
+        [
+            "perturbations.noise.position_deg=0.5",
+            "perturbations.noise.velocity_deg_s=2.0",
+            "perturbations.noise.torque_nm=1.0",
+            "perturbations.pushes=[{start: 3.0, duration: 0.3, force: [0.0, 30.0, 0.0], link: pelvis}]",
+        ],
+    ),
+    "delayed": ("walk.yaml", ["perturbations.delay=0.003"]),
+}
+
+
+class _Hasher:
+    def __init__(self) -> None:
+        self.torques = hashlib.sha256()
+        self.samples = hashlib.sha256()
+        self.ticks = 0
+        self.n_samples = 0
+
+
+def _update_array(h, value) -> None:
+    if value is None:
+        h.update(b"None")
+    elif isinstance(value, tuple):
+        for item in value:
+            _update_array(h, item)
+    else:
+        a = np.ascontiguousarray(np.asarray(value, dtype=float))
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+
+
+def run(name: str, seconds: float) -> dict:
+    import walkctl
+    import walkctl.cli as cli
+    import walkctl.control.controller as controller_module
+    from walkctl.config import load_experiment
+
+    hasher = _Hasher()
+    original_build = controller_module.build_controller
+    original_sampler = cli._Sampler
+
+    class HashingController:
+        def __init__(self, inner) -> None:
+            self.inner = inner
+
+        def compute(self, obs):
+            out = self.inner.compute(obs)
+            hasher.torques.update(np.ascontiguousarray(out.torques, dtype=float).tobytes())
+            hasher.ticks += 1
+            return out
+
+    def build(*args, **kwargs):
+        return HashingController(original_build(*args, **kwargs))
+
+    class HashingSampler(original_sampler):
+        def __call__(self, *args, **kwargs):
+            sample = super().__call__(*args, **kwargs)
+            h = hasher.samples
+            h.update(repr(sample.time).encode())
+            for field in (
+                "link_positions_in_world",
+                "link_quaternions_xyzw_in_world",
+                "com_position_in_world",
+                "com_velocity_in_world",
+                "v_ref",
+                "leg_torques",
+                "planned_footsteps_in_world",
+                "swing_arc_in_world",
+                "push",
+            ):
+                _update_array(h, getattr(sample, field))
+            hasher.n_samples += 1
+            return sample
+
+    experiment, overrides = SCENARIOS[name]
+    exp = load_experiment(ROOT / "experiments" / experiment, [*overrides, f"duration={seconds}"])
+    recording = Path(tempfile.mkdtemp()) / "identity.rrd" if name == "walk_recorded" else None
+    controller_module.build_controller, cli._Sampler = build, HashingSampler
+    try:
+        summary = cli.run_experiment(exp, recording=recording)
+    finally:
+        controller_module.build_controller, cli._Sampler = original_build, original_sampler
+    return {
+        "walkctl": str(Path(walkctl.__file__).parent),
+        "ticks": hasher.ticks,
+        "torques_sha256": hasher.torques.hexdigest(),
+        "samples": hasher.n_samples,
+        "samples_sha256": hasher.samples.hexdigest() if hasher.n_samples else None,
+        "summary": {k: v for k, v in summary.items() if k not in WALL_CLOCK_FIELDS},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", nargs="?", type=Path)
+    parser.add_argument("--seconds", type=float, default=6.0)
+    parser.add_argument("--only", nargs="*", default=list(SCENARIOS))
+    parser.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"))
+    args = parser.parse_args()
+    if args.compare:
+        a, b = (json.loads(p.read_text()) for p in args.compare)
+        same = True
+        for name in sorted(set(a) | set(b)):
+            if name not in a or name not in b:
+                print(f"{name:14s} only in {'A' if name in a else 'B'}")
+                continue
+            ra = {k: v for k, v in a.get(name, {}).items() if k != "walkctl"}
+            rb = {k: v for k, v in b.get(name, {}).items() if k != "walkctl"}
+            ok = ra == rb
+            same &= ok
+            print(f"{name:14s} {'identical' if ok else 'DIFFERENT'}")
+            if not ok:
+                for k in sorted(set(ra) | set(rb)):
+                    if ra.get(k) != rb.get(k):
+                        print(f"  {k}: {ra.get(k)} != {rb.get(k)}")
+        raise SystemExit(0 if same else 1)
+    result = {name: run(name, args.seconds) for name in args.only}
+    for name, r in result.items():
+        print(
+            f"{name:14s} ticks {r['ticks']} torques {r['torques_sha256'][:16]} samples {r['samples']}"
+            f" {(r['samples_sha256'] or '')[:16]} fell {r['summary']['fell']} ({r['walkctl']})"
+        )
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
