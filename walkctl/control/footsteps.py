@@ -123,6 +123,21 @@ class FootstepMPC:
         self._lower = np.zeros(2 * rows)
         self._upper = np.zeros(2 * rows)
         self._lower[2 + 2 * N : rows], self._upper[2 + 2 * N : rows] = -limits.backward, limits.forward
+        # Per-tick constants, computed once with the operations ``plan`` used to repeat (so the
+        # numbers are bitwise the same). ``k`` is -1 in left support and +1 in right support.
+        self._step_times = self._i * step_period  # i T
+        self._placement_gain = -2 * weights.placement
+        self._lateral_offset = {k: self._odd * foot_separation * k for k in (-1.0, 1.0)}  # (i mod 2) d k
+        self._lateral_bounds = {}  # k -> (y lower, y upper) of the reach rows
+        for k in (-1.0, 1.0):
+            side = k * self._alternate  # +1: step i lands left of the previous foot
+            self._lateral_bounds[k] = (
+                np.where(side > 0, limits.min_width, -limits.max_width),
+                np.where(side > 0, limits.max_width, -limits.min_width),
+            )
+        # z indices of the plan's (N, 2) footsteps and (N + 1, 2) CoM positions: one gather each
+        self._steps_index = np.stack([self._p, n + self._p], axis=1)
+        self._com_index = np.stack([self._c, n + self._c], axis=1)
 
     def _shifted(self, z: np.ndarray) -> np.ndarray:
         """The previous solution one step later: P[i] <- P[i+1], c[i] <- c[i+1] (the last ones
@@ -149,26 +164,25 @@ class FootstepMPC:
         """Footsteps P[1..N] for the CoM state now (x, y and their rates, world), the stance
         sole centre P[0] and the time left in this step [s]. ``fixed_next`` pins P[1] (the swing
         foot is about to land there) while P[2..N] are still re-planned."""
-        N, T, w, n, m = self.N, self.T, self.weights, self._n_axis, self._rows_axis
+        N, n, m = self.N, self._n_axis, self._rows_axis
         A0, B0 = transition(max(remaining, 0.0), self.z0)
         # Eq. 10, first row, both axes at once: columns are x and y
         s1 = A0 @ np.array([com_position[:2], com_velocity[:2]]) + np.outer(B0, stance[:2])
         k = -1.0 if stance_is_left else 1.0  # the next foot lands to the right of a left stance
         # Eq. 11 (see the module note on 2iT): P_des[i] = P[0] + i T v_ref + (i mod 2) [0, d k]
-        p_des = stance[:2] + np.outer(self._i * T, v_ref[:2])
-        p_des[:, 1] += self._odd * self.d * k
+        p_des = stance[:2] + np.outer(self._step_times, v_ref[:2])
+        p_des[:, 1] += self._lateral_offset[k]
         q, lower, upper = self._q, self._lower, self._upper
         for axis in range(2):
             qa = q[axis * n : (axis + 1) * n]
-            qa[:] = self._q_velocity * v_ref[axis]
-            qa[self._p] += -2 * w.placement * p_des[:, axis]
+            np.multiply(self._q_velocity, v_ref[axis], out=qa)
+            qa[:N] += self._placement_gain * p_des[:, axis]  # the p_i are the first N of the block
             la, ua = lower[axis * m : (axis + 1) * m], upper[axis * m : (axis + 1) * m]
             la[:2] = ua[:2] = s1[:, axis]
         lim = self.limits
-        side = k * self._alternate  # +1: step i lands left of the previous foot
-        y_lo, y_hi = lower[m + 2 + 2 * N :], upper[m + 2 + 2 * N :]
-        y_lo[:] = np.where(side > 0, lim.min_width, -lim.max_width)
-        y_hi[:] = np.where(side > 0, lim.max_width, -lim.min_width)
+        y_lo, y_hi = self._lateral_bounds[k]
+        lower[m + 2 + 2 * N :] = y_lo
+        upper[m + 2 + 2 * N :] = y_hi
         for axis in range(2):
             row = axis * m + 2 + 2 * N
             lower[row] += stance[axis]
@@ -200,15 +214,13 @@ class FootstepMPC:
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
         status, _, _, x = self._fast.solve()
         solved = status in (1, 2)
-        usable = x is not None and status in (1, 2, 7) and np.all(np.isfinite(x))
+        usable = x is not None and status in (1, 2, 7) and np.isfinite(x).all()
         if usable:  # an unconverged ADMM iterate (max_iter) is still a better plan than a stale one
-            z = np.array(x)
+            z = x  # a fresh array from the solver (FastOSQP.solve)
             self._last = z
         elif self._last is not None:
             z = self._last
         else:
             z = np.zeros(2 * n)
             z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
-        steps = np.stack([z[self._p], z[n + self._p]], axis=1)
-        com = np.stack([z[self._c], z[n + self._c]], axis=1)
-        return FootstepPlan(steps, com, solved)
+        return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved)

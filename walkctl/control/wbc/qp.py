@@ -43,13 +43,14 @@ class FastOSQP:
             self._ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
 
     def solve(self) -> tuple[int, str, int, np.ndarray | None]:
-        """(status_val, status, iterations, x)."""
+        """(status_val, status, iterations, x); x is a fresh array that the caller may keep."""
         if self._ext is None:
             result = self.solver.solve(raise_error=False)
-            return result.info.status_val, result.info.status, result.info.iter, result.x
+            x = None if result.x is None else np.array(result.x)
+            return result.info.status_val, result.info.status, result.info.iter, x
         self._ext.solve()
         info = self._ext.info
-        return info.status_val, info.status, info.iter, self._ext.solution.x
+        return info.status_val, info.status, info.iter, self._ext.solution.x  # a new array per access
 
 
 @dataclass(frozen=True)
@@ -146,9 +147,9 @@ class QPWorkspace:
 
     def _result(self) -> np.ndarray | None:
         status_val, self.last_status, self.last_iterations, x = self._fast.solve()
-        if status_val not in SOLVED or x is None or not np.all(np.isfinite(x)):
+        if status_val not in SOLVED or x is None or not np.isfinite(x).all():
             return None
-        return np.array(x)
+        return x
 
     def covers(self, P: np.ndarray, A: np.ndarray) -> bool:
         """True if every nonzero of P (upper) and A lies in the fixed pattern (for tests)."""
