@@ -40,16 +40,18 @@ class TimingStats:
     BIN_MS = 0.01
 
     def __init__(self, max_ms: float = 100.0) -> None:
-        self.counts = np.zeros(int(max_ms / self.BIN_MS) + 1, dtype=np.int64)
+        self.counts = [0] * (int(max_ms / self.BIN_MS) + 1)  # a list: cheaper per add than an array
+        self._last_bin = len(self.counts) - 1
         self.total = 0.0
         self.n = 0
         self.max = 0.0
 
     def add(self, ms: float) -> None:
-        self.counts[min(int(ms / self.BIN_MS), len(self.counts) - 1)] += 1
+        self.counts[min(int(ms / self.BIN_MS), self._last_bin)] += 1
         self.total += ms
         self.n += 1
-        self.max = max(self.max, ms)
+        if ms > self.max:
+            self.max = ms
 
     def percentile(self, pct: float) -> float:
         if self.n == 0:
@@ -120,8 +122,8 @@ def detect_fall(world: World, obs: Observation) -> str | None:
     height = z - world.ground_height(x, y)
     if height < FALL_PELVIS_HEIGHT:
         return f"pelvis {height:.2f} m above the ground (< {FALL_PELVIS_HEIGHT} m)"
-    up = world.link_world_rotation("utorso")[:, 2]
-    tilt = math.acos(max(-1.0, min(1.0, float(up[2]))))
+    up_z = world.link_z_axis_in_world_z("utorso")
+    tilt = math.acos(max(-1.0, min(1.0, up_z)))
     if tilt > FALL_TORSO_TILT:
         return f"torso tilt {math.degrees(tilt):.0f} deg (> 45 deg)"
     touching = world.non_foot_ground_contacts()
@@ -151,6 +153,7 @@ class ClosedLoop:
         )
         self.delay = DelayLine(delay_ticks(exp.perturbations.delay, exp.world.timestep))
         self.effort_limit = model.effort_limit
+        self._torque_ratio = np.empty(len(model.effort_limit))  # |tau| / limit, per tick
         self.leg_index = np.array([model.joint_names.index(n) for n in LEG_JOINT_NAMES])
 
     def run(self, duration: float, progress: Callable[[float, float], None] | None = None) -> Summary:
@@ -163,35 +166,47 @@ class ClosedLoop:
         half_tick = n_ticks // 2
         half_xy, half_time = start_xy.copy(), 0.0
         pushes_seen: set[int] = set()
-        wall_start = time.perf_counter()
+        # loop invariants, looked up once (a tick is ~1 ms: attribute lookups show)
+        recorder, sample = self.recorder, self.recorder_sample
+        pushes = exp.perturbations.pushes if recorder is not None else ()
+        sensed = self.delay.push if self.delay.ticks else None
+        noisy = self.noise.apply if self.noise.enabled else None
+        compute, clock = self.controller.compute, time.perf_counter
+        effort_limit, ratio_buffer = self.effort_limit, self._torque_ratio
+        wall_start = clock()
         obs_true = world.observe()
         for k in range(n_ticks):
             if k == half_tick:
                 half_xy, half_time = obs_true.position_base_in_world[:2].copy(), obs_true.time
-            seen = self.delay.push(self.noise.apply(obs_true))
-            t0 = time.perf_counter()
-            out = self.controller.compute(seen)
-            tick.add((time.perf_counter() - t0) * 1e3)
+            seen = obs_true if noisy is None else noisy(obs_true)
+            if sensed is not None:
+                seen = sensed(seen)
+            t0 = clock()
+            out = compute(seen)
+            tick.add((clock() - t0) * 1e3)
             mpc.add(out.mpc_ms)
             wbc.add(out.wbc_ms)
-            summary.qp_failures += int(out.qp_failed)
-            ratio = float((np.abs(out.torques) / self.effort_limit).max())
-            max_ratio = max(max_ratio, ratio)
+            if out.qp_failed:
+                summary.qp_failures += 1
+            np.abs(out.torques, out=ratio_buffer)
+            ratio_buffer /= effort_limit
+            ratio = float(ratio_buffer.max())
+            if ratio > max_ratio:
+                max_ratio = ratio
             if out.touchdown is not None:
                 summary.steps_taken += 1
-                if self.recorder is not None:
-                    self.recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
-            if self.recorder is not None:
-                for i, push in enumerate(exp.perturbations.pushes):
-                    if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
-                        pushes_seen.add(i)
-                        self.recorder.event(
-                            obs_true.time, f"push {i}: {list(push.force)} N on {push.link} for {push.duration} s"
-                        )
+                if recorder is not None:
+                    recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
+            for i, push in enumerate(pushes):
+                if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
+                    pushes_seen.add(i)
+                    recorder.event(
+                        obs_true.time, f"push {i}: {list(push.force)} N on {push.link} for {push.duration} s"
+                    )
             # the world works in the model's joint order (it was built with model.joint_names)
             world.step(out.torques)
-            if self.recorder is not None and self.recorder_sample is not None:
-                self.recorder.log(self.recorder_sample(world, obs_true, out, self.leg_index))
+            if recorder is not None and sample is not None:
+                recorder.log(sample(world, obs_true, out, self.leg_index))
             obs_true = world.observe()
             reason = detect_fall(world, obs_true)
             if reason is not None:
@@ -200,8 +215,8 @@ class ClosedLoop:
                     self.recorder.event(obs_true.time, f"fall: {reason}", "ERROR")
                 break
             if progress is not None and (k + 1) % 100 == 0:
-                progress(obs_true.time, time.perf_counter() - wall_start)
-        wall = time.perf_counter() - wall_start
+                progress(obs_true.time, clock() - wall_start)
+        wall = clock() - wall_start
         end_xy = obs_true.position_base_in_world[:2]
         summary.sim_time = round(obs_true.time, 4)
         summary.wall_time = round(wall, 3)

@@ -177,6 +177,7 @@ class World:
         self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
         self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
         self._servo_target = np.zeros(len(self.joint_names))
+        self._servo_buffers = (np.empty(len(self.joint_names)), np.empty(len(self.joint_names)))
         self._joint_cache: tuple[int, np.ndarray, np.ndarray] | None = None
 
     def _sole_corners_in_foot(self, link: str) -> np.ndarray:
@@ -228,13 +229,13 @@ class World:
         """Joint positions and velocities now. ``fresh=False`` reuses what ``observe`` read at
         this same step (the servo in ``step`` runs right after the loop's ``observe``)."""
         if fresh or self._joint_cache is None or self._joint_cache[0] != self.step_count:
-            positions, velocities, _, _ = zip(
-                *p.getJointStates(self.robot, self.joint_indices, physicsClientId=self.client), strict=True
-            )
-            self._joint_cache = (self.step_count, np.array(positions), np.array(velocities))
+            states = p.getJointStates(self.robot, self.joint_indices, physicsClientId=self.client)
+            positions = np.array([state[0] for state in states])
+            velocities = np.array([state[1] for state in states])
+            self._joint_cache = (self.step_count, positions, velocities)
         return self._joint_cache[1], self._joint_cache[2]
 
-    def _base_link_pose(self) -> tuple[np.ndarray, np.ndarray, tuple, np.ndarray]:
+    def _base_link_pose(self) -> tuple[np.ndarray, np.ndarray, tuple]:
         """The pelvis link frame: position, quaternion xyzw, and PyBullet's base (inertial) position."""
         com_pos, quat = p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
         # The base pose PyBullet reports is the inertial frame (CoM); the URDF link frame is offset.
@@ -248,31 +249,40 @@ class World:
         q, v = self._joint_states()
         position_link, quat_link, com_pos = self._base_link_pose()
         lin, ang = p.getBaseVelocity(self.robot, physicsClientId=self.client)
-        omega = np.array(ang)
-        r = position_link - np.array(com_pos)
-        linear_link = np.array(lin) + (
-            omega[1] * r[2] - omega[2] * r[1],
-            omega[2] * r[0] - omega[0] * r[2],
-            omega[0] * r[1] - omega[1] * r[0],
-        )  # omega x r (np.cross is slow here)
-        return Observation(self.time, q, v, position_link, quat_link, linear_link, omega)
+        # omega x r with r from the base's CoM to the link frame, in Python floats (the same IEEE
+        # operations as NumPy's, element by element, without its per-call cost on 3-vectors)
+        px, py, pz = position_link.tolist()
+        rx, ry, rz = px - com_pos[0], py - com_pos[1], pz - com_pos[2]
+        wx, wy, wz = ang
+        linear_link = np.array(
+            (lin[0] + (wy * rz - wz * ry), lin[1] + (wz * rx - wx * rz), lin[2] + (wx * ry - wy * rx))
+        )
+        return Observation(self.time, q, v, position_link, quat_link, linear_link, np.array(ang))
 
     def step(self, commanded_torques: np.ndarray) -> np.ndarray:
         """Apply torques (joint order of the world) for one timestep and step. The on-board
         servos add their PD on the upper body; noise is added; the sum is clipped to the URDF
         effort limits. Returns the torques applied [N m]."""
         cid, body = self.client, self.robot
-        tau = np.asarray(commanded_torques, float).copy()
+        tau = np.array(commanded_torques, float)
         if self._any_servo:
             q, v = self._joint_states(fresh=False)
-            tau += self._servo_mask * (self._servo_kp * (self._servo_target - q) - self._servo_kd * v)
+            # tau += mask (kp (q* - q) - kd v), in preallocated buffers
+            servo, damping = self._servo_buffers
+            np.subtract(self._servo_target, q, out=servo)
+            servo *= self._servo_kp
+            np.multiply(self._servo_kd, v, out=damping)
+            servo -= damping
+            servo *= self._servo_mask
+            tau += servo
         if self.spec.torque_noise_nm > 0:
             tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
-        tau = np.minimum(np.maximum(tau, self._neg_effort_limit), self.effort_limit)  # = np.clip
+        np.maximum(tau, self._neg_effort_limit, out=tau)  # = np.clip
+        np.minimum(tau, self.effort_limit, out=tau)
         p.setJointMotorControlArray(
             body, self.joint_indices, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=cid
         )
-        for push in active_pushes(self._pushes, self.time):
+        for push in active_pushes(self._pushes, self.time) if self._pushes else ():
             link = self.link_index[push.link]
             point = (
                 p.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
@@ -288,7 +298,7 @@ class World:
     def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """(application point, force) of the pushes acting now (for the recording)."""
         out = []
-        for push in active_pushes(self._pushes, self.time):
+        for push in active_pushes(self._pushes, self.time) if self._pushes else ():
             link = self.link_index[push.link]
             point = (
                 p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)[0]
@@ -327,6 +337,15 @@ class World:
         if idx == -1:
             return self._base_link_pose()[0]
         return np.array(p.getLinkState(self.robot, idx, physicsClientId=self.client)[4])
+
+    def link_z_axis_in_world_z(self, link: str) -> float:
+        """The world z component of the link frame's z axis (the cosine of its tilt):
+        ``link_world_rotation(link)[2, 2]`` without building the matrix."""
+        idx = self.link_index[link]
+        quat = (
+            self._base_link_pose()[1] if idx == -1 else p.getLinkState(self.robot, idx, physicsClientId=self.client)[5]
+        )
+        return p.getMatrixFromQuaternion(quat)[8]  # row-major: [8] is (2, 2)
 
     def link_world_rotation(self, link: str) -> np.ndarray:
         idx = self.link_index[link]
