@@ -34,24 +34,30 @@ class SwingArc:
 
     def reference(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(position, velocity, acceleration) of the sole centre at ``time`` since lift-off."""
+        # Python floats on the three axes: the same IEEE operations, in the same order, as NumPy's
+        # element-wise ones, without NumPy's per-call cost on 3-vectors (every control tick).
         T = self.duration
         s = min(max(time / T, 0.0), 1.0)
         Tp = T * self.planar_share
         sig, dsig, ddsig = _sigma(min(s / self.planar_share, 1.0))
-        delta = self.target_in_world - self.start_in_world
-        position = self.start_in_world + delta * sig
-        velocity = delta * dsig / Tp
-        acceleration = delta * ddsig / Tp**2
-        # height: its own transition over the whole swing
+        sx, sy, sz = self.start_in_world.tolist()
+        tx, ty, tz = self.target_in_world.tolist()
+        dx, dy, dz = tx - sx, ty - sy, tz - sz
+        # height: its own transition over the whole swing, plus the bump
         zsig, zdsig, zddsig = _sigma(s)
-        dz = delta[2]
-        position[2] = self.start_in_world[2] + dz * zsig
-        velocity[2] = dz * zdsig / T
-        acceleration[2] = dz * zddsig / T**2
+        h = self.height
         bump = math.sin(math.pi * s)
-        position[2] += self.height * bump**2
-        velocity[2] += self.height * math.pi * math.sin(2 * math.pi * s) / T
-        acceleration[2] += self.height * 2 * math.pi**2 * math.cos(2 * math.pi * s) / T**2
+        position = np.array([sx + dx * sig, sy + dy * sig, sz + dz * zsig + h * bump**2])
+        velocity = np.array(
+            [dx * dsig / Tp, dy * dsig / Tp, dz * zdsig / T + h * math.pi * math.sin(2 * math.pi * s) / T]
+        )
+        acceleration = np.array(
+            [
+                dx * ddsig / Tp**2,
+                dy * ddsig / Tp**2,
+                dz * zddsig / T**2 + h * 2 * math.pi**2 * math.cos(2 * math.pi * s) / T**2,
+            ]
+        )
         return position, velocity, acceleration
 
     def points(self, count: int = 24) -> np.ndarray:

@@ -1,5 +1,11 @@
 """Quaternion helpers in PyBullet's (x, y, z, w) order, for code that must not import
-Pinocchio's or PyBullet's own (the sensor model, the controller's filter)."""
+Pinocchio's or PyBullet's own (the sensor model, the controller's filter).
+
+They run a few times per control tick on 4-vectors, where NumPy's per-call cost dominates:
+the element-wise arithmetic is done on Python floats (the same IEEE operations, so the same
+bits), and only the reductions (dot products, whose rounding depends on NumPy's kernel) stay
+NumPy calls.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +14,15 @@ import math
 import numpy as np
 
 
+def _components(q) -> list[float]:
+    """The components as Python floats (exactly the float64 values)."""
+    return q.tolist() if isinstance(q, np.ndarray) and q.dtype == np.float64 else [float(x) for x in q]
+
+
 def quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The Hamilton product a * b."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
+    ax, ay, az, aw = _components(a)
+    bx, by, bz, bw = _components(b)
     return np.array(
         [
             aw * bx + ax * bw + ay * bz - az * by,
@@ -23,7 +34,8 @@ def quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def quat_conjugate_xyzw(q: np.ndarray) -> np.ndarray:
-    return np.array([-q[0], -q[1], -q[2], q[3]])
+    x, y, z, w = _components(q)
+    return np.array([-x, -y, -z, w])
 
 
 def quat_from_rotation_vector(rotation_vector: np.ndarray) -> np.ndarray:
@@ -31,7 +43,9 @@ def quat_from_rotation_vector(rotation_vector: np.ndarray) -> np.ndarray:
     angle = math.sqrt(float(rotation_vector @ rotation_vector))
     if angle < 1e-12:
         return np.array([0.0, 0.0, 0.0, 1.0])
-    return np.concatenate([rotation_vector * (math.sin(angle / 2) / angle), [math.cos(angle / 2)]])
+    scale = math.sin(angle / 2) / angle
+    x, y, z = _components(rotation_vector)
+    return np.array([x * scale, y * scale, z * scale, math.cos(angle / 2)])
 
 
 def rotation_vector_from_quat(quat_xyzw: np.ndarray) -> np.ndarray:
@@ -40,4 +54,6 @@ def rotation_vector_from_quat(quat_xyzw: np.ndarray) -> np.ndarray:
     s = math.sqrt(float(q[:3] @ q[:3]))
     if s < 1e-12:
         return np.zeros(3)
-    return q[:3] * (2.0 * math.atan2(s, q[3]) / s)
+    scale = 2.0 * math.atan2(s, q[3]) / s
+    x, y, z, _ = _components(q)
+    return np.array([x * scale, y * scale, z * scale])
