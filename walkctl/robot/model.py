@@ -27,6 +27,7 @@ LEG_JOINT_NAMES = tuple(f"{SIDE_PREFIX[s]}_leg_{j}" for s in SIDES for j in LEG_
 SOLE_CENTER_IN_FOOT = np.array([0.048, 0.0, -0.081119])
 FOOT_LENGTH = 0.26
 FOOT_WIDTH = 0.124887
+_LOCAL = pin.ReferenceFrame.LOCAL
 
 
 def urdf_path(model_name: str = "atlas_v3") -> Path:
@@ -139,13 +140,14 @@ class RobotModel:
 def rotation_from_quaternion_xyzw(quat: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
     x, y, z, w = quat.tolist() if isinstance(quat, np.ndarray) else quat  # Python floats: faster, same IEEE ops
+    # rows of the matrix, built flat (one conversion instead of a nested one)
     return np.array(
         [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            *(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            *(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            *(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
         ]
-    )
+    ).reshape(3, 3)
 
 
 def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
@@ -202,10 +204,11 @@ def _compute_state(self: RobotModel, q: np.ndarray, v: np.ndarray) -> RobotState
     # last: kinematics with qdd = 0, so that data's accelerations are the biases (J-dot v)
     pin.centerOfMass(m, d, q, v, self._zero_v)
     pin.updateFramePlacements(m, d)
-    local = pin.ReferenceFrame.LOCAL
+    local = _LOCAL
     transforms, jac, bias, vel = {}, {}, {}, {}
+    placements = d.oMf
     for side, fid in self._sole_ids:
-        transforms[side] = d.oMf[fid].copy()
+        transforms[side] = placements[fid].copy()
         jac[side] = pin.getFrameJacobian(m, d, fid, local)
         bias[side] = pin.getFrameClassicalAcceleration(m, d, fid, local).vector.copy()
         vel[side] = pin.getFrameVelocity(m, d, fid, local).vector.copy()

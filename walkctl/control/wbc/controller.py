@@ -107,6 +107,8 @@ class WholeBodyController:
         self._assembly: Assembly | None = None
         self._actuated_rows = np.arange(6, model.nv)
         self._neg_effort_limit = -model.effort_limit
+        self._qdd_slice = self.layout.qdd
+        self._wrench_slices = tuple((side, self.layout.wrench(side)) for side in SIDES)
         self._settings = settings
 
     # --- build (inspectable) ----------------------------------------------------------------
@@ -224,15 +226,16 @@ class WholeBodyController:
             x = self.relaxed_workspace.solve_values(
                 assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper
             )
-        L = self.layout
         if x is not None:
             torques = self.torques_from_solution(state, x)
             if np.isfinite(torques).all():
-                torques = np.minimum(np.maximum(torques, self._neg_effort_limit), self.model.effort_limit)  # clip
+                np.maximum(torques, self._neg_effort_limit, out=torques)  # = np.clip
+                np.minimum(torques, self.model.effort_limit, out=torques)
                 self._last_good, self._failures_in_a_row = torques, 0
                 qdd = np.zeros(self.model.nv)
-                qdd[L.active_v] = x[L.qdd]
-                return WbcResult(torques, qdd, {s: x[L.wrench(s)].copy() for s in SIDES}, solved, status, iterations)
+                qdd[self.layout.active_v] = x[self._qdd_slice]
+                wrenches = {side: x[part].copy() for side, part in self._wrench_slices}
+                return WbcResult(torques, qdd, wrenches, solved, status, iterations)
         # Last fallback: the last good torques, decayed, so that a transient failure is bridged and a
         # persistent one fades out instead of holding stale torques.
         self._failures_in_a_row += 1
@@ -245,10 +248,11 @@ class WholeBodyController:
     def torques_from_solution(self, state: RobotState, x: np.ndarray) -> np.ndarray:
         """Eq. 2, actuated rows: tau = M_a qdd + h_a - J_a^T lambda (upper body: gravity and
         coupling compensation with its accelerations at zero)."""
-        L = self.layout
         rows = self._actuated_rows
-        tau = state.mass_matrix[6:].take(L.active_v, axis=1) @ x[L.qdd] + state.nonlinear_effects[6:]
-        for side in SIDES:
+        tau = state.mass_matrix[6:].take(self.layout.active_v, axis=1) @ x[self._qdd_slice]
+        tau += state.nonlinear_effects[6:]
+        jacobians = state.jacobian_sole_local
+        for side, part in self._wrench_slices:
             # J[:, rows].T as a C-ordered array, as fancy indexing gives it (BLAS rounds by layout)
-            tau -= state.jacobian_sole_local[side].T.take(rows, axis=0) @ x[L.wrench(side)]
+            tau -= jacobians[side].T.take(rows, axis=0) @ x[part]
         return tau

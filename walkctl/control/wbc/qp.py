@@ -27,16 +27,22 @@ class FastOSQP:
         self._ext = getattr(solver, "_solver", None)
         if self._ext is None or not hasattr(self._ext, "update_data_vec"):
             self._ext = None
+        self._bound_buffers: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # OSQP copies what it is given
 
     def update(self, q=None, l=None, u=None, Px=None, Ax=None) -> None:  # noqa: E741
         if self._ext is None:
             kwargs = {k: v for k, v in {"q": q, "l": l, "u": u, "Px": Px, "Ax": Ax}.items() if v is not None}
             self.solver.update(**kwargs)
             return
-        if l is not None:
-            l = np.maximum(l, -OSQP_INFINITY)  # noqa: E741
-        if u is not None:
-            u = np.minimum(u, OSQP_INFINITY)
+        if l is not None or u is not None:
+            n = len(l) if l is not None else len(u)
+            buffers = self._bound_buffers.get(n)
+            if buffers is None:
+                buffers = self._bound_buffers[n] = (np.empty(n), np.empty(n))
+            if l is not None:
+                l = np.maximum(l, -OSQP_INFINITY, out=buffers[0])  # noqa: E741
+            if u is not None:
+                u = np.minimum(u, OSQP_INFINITY, out=buffers[1])
         if q is not None or l is not None or u is not None:
             self._ext.update_data_vec(q=q, l=l, u=u)
         if Px is not None or Ax is not None:
