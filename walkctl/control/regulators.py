@@ -18,14 +18,6 @@ class PDGains:
         return cls(kp, 2.0 * damping_ratio * float(np.sqrt(kp)))
 
 
-def _same_vectors(*arrays: object) -> bool:
-    """True if all are float64 1-D arrays of one length (then no broadcasting is involved)."""
-    first = arrays[0]
-    return all(
-        isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and a.shape == first.shape for a in arrays
-    )
-
-
 def position_pd(
     gains: PDGains,
     position: np.ndarray,
@@ -35,22 +27,12 @@ def position_pd(
     feedforward: np.ndarray | None = None,
 ) -> np.ndarray:
     """xdd = xdd_ff + kp (x* - x) + kd (xd* - xd)."""
-    kp, kd = gains.kp, gains.kd
-    extras = [a for a in (target_velocity, feedforward) if a is not None]
-    if not _same_vectors(position, velocity, target, *extras):  # the general (broadcasting) form
-        acc = kp * (target - position) - kd * velocity
-        if target_velocity is not None:
-            acc += kd * target_velocity
-        if feedforward is not None:
-            acc += feedforward
-        return acc
-    # 1- and 3-vectors every tick: the same IEEE operations element by element, on Python floats
-    acc = [kp * (t - x) - kd * v for t, x, v in zip(target.tolist(), position.tolist(), velocity.tolist(), strict=True)]
+    acc = gains.kp * (target - position) - gains.kd * velocity
     if target_velocity is not None:
-        acc = [a + kd * tv for a, tv in zip(acc, target_velocity.tolist(), strict=True)]
+        acc += gains.kd * target_velocity
     if feedforward is not None:
-        acc = [a + f for a, f in zip(acc, feedforward.tolist(), strict=True)]
-    return np.array(acc)
+        acc += feedforward
+    return acc
 
 
 def orientation_pd(
@@ -61,10 +43,7 @@ def orientation_pd(
 ) -> np.ndarray:
     """omega-dot (world frame) from the rotation error log(R* R^T) and the angular velocity."""
     error = pin.log3(target @ rotation.T)
-    kp, kd = gains.kp, gains.kd
-    if not _same_vectors(error, angular_velocity):
-        return kp * error - kd * angular_velocity
-    return np.array([kp * e - kd * w for e, w in zip(error.tolist(), angular_velocity.tolist(), strict=True)])
+    return gains.kp * error - gains.kd * angular_velocity
 
 
 def yaw_rotation(rotation: np.ndarray) -> np.ndarray:
