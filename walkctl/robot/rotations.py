@@ -1,10 +1,10 @@
 """Quaternion helpers in PyBullet's (x, y, z, w) order, for code that must not import
 Pinocchio's or PyBullet's own (the sensor model, the controller's filter).
 
-They run a few times per control tick on 4-vectors, where NumPy's per-call cost dominates:
-the element-wise arithmetic is done on Python floats (the same IEEE operations, so the same
-bits), and only the reductions (dot products, whose rounding depends on NumPy's kernel) stay
-NumPy calls.
+They run a few times per control tick on float64 3- and 4-vectors, where NumPy's per-call cost
+dominates: the element-wise arithmetic is done on Python floats (the same IEEE operations, so
+the same bits), and only the reductions (dot products, whose rounding depends on NumPy's
+kernel) stay NumPy calls.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import math
 import numpy as np
 
 
-def _components(q) -> list[float]:
-    """The components as Python floats (exactly the float64 values)."""
-    return q.tolist() if isinstance(q, np.ndarray) and q.dtype == np.float64 else [float(x) for x in q]
+def _components(q):
+    """The components of a float64 array (or a sequence of floats) as Python floats, exactly."""
+    return q.tolist() if isinstance(q, np.ndarray) else q
 
 
 def quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -34,8 +34,7 @@ def quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def quat_conjugate_xyzw(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = _components(q)
-    return np.array([-x, -y, -z, w])
+    return np.array([-q[0], -q[1], -q[2], q[3]])
 
 
 def quat_from_rotation_vector(rotation_vector: np.ndarray) -> np.ndarray:
