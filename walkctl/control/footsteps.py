@@ -173,12 +173,12 @@ class FootstepMPC:
         p_des = stance[:2] + np.outer(self._step_times, v_ref[:2])
         p_des[:, 1] += self._lateral_offset[k]
         q, lower, upper = self._q, self._lower, self._upper
-        for axis in range(2):
-            qa = q[axis * n : (axis + 1) * n]
-            np.multiply(self._q_velocity, v_ref[axis], out=qa)
-            qa[:N] += self._placement_gain * p_des[:, axis]  # the p_i are the first N of the block
-            la, ua = lower[axis * m : (axis + 1) * m], upper[axis * m : (axis + 1) * m]
-            la[:2] = ua[:2] = s1[:, axis]
+        # both axis blocks at once, as rows of (2, n) and (2, m) views
+        q_axes = q.reshape(2, n)
+        np.multiply(self._q_velocity, np.asarray(v_ref)[:2, None], out=q_axes)
+        q_axes[:, :N] += self._placement_gain * p_des.T  # the p_i are the first N of each block
+        lower.reshape(2, m)[:, :2] = s1.T
+        upper.reshape(2, m)[:, :2] = s1.T
         lim = self.limits
         y_lo, y_hi = self._lateral_bounds[k]
         lower[m + 2 + 2 * N :] = y_lo
