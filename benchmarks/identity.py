@@ -1,14 +1,15 @@
 """Fingerprint of closed-loop runs, to check that a performance change leaves the results
 bitwise unchanged.
 
-    PYTHONPATH=. python benchmarks/identity.py OUT.json [--seconds 6]
+    python benchmarks/identity.py OUT.json [--seconds 6] [--only walk stand ...]
     python benchmarks/identity.py --compare A.json B.json
 
 For each scenario it runs ``cli.run_experiment`` as ``walkctl run`` does, with the controller's
 commanded torques of every tick hashed (SHA-256 of their bytes, in tick order) and, with
 recording on, every TickSample the recorder receives (all fields but the wall-clock timings).
 The summary is kept without its wall-clock fields. Two fingerprints are equal only if every
-tick's torques are bitwise equal.
+tick's torques are bitwise equal. It imports the walkctl of the tree it is in (not an
+installed one), so it can fingerprint a worktree.
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this tree's walkctl, even where another is installed
 WALL_CLOCK_FIELDS = ("wall_time", "real_time_factor", "tick_ms", "mpc_ms", "wbc_ms", "recording")
 
 SCENARIOS = {
