@@ -167,10 +167,12 @@ class FootstepMPC:
         N, n, m = self.N, self._n_axis, self._rows_axis
         A0, B0 = transition(max(remaining, 0.0), self.z0)
         # Eq. 10, first row, both axes at once: columns are x and y
-        s1 = A0 @ np.array([com_position[:2], com_velocity[:2]]) + np.outer(B0, stance[:2])
+        # (np.outer(a, b) is a[:, None] * b[None, :]; written out, without its Python wrapper)
+        stance_xy = np.asarray(stance)[:2]
+        s1 = A0 @ np.array([com_position[:2], com_velocity[:2]]) + B0[:, None] * stance_xy
         k = -1.0 if stance_is_left else 1.0  # the next foot lands to the right of a left stance
         # Eq. 11 (see the module note on 2iT): P_des[i] = P[0] + i T v_ref + (i mod 2) [0, d k]
-        p_des = stance[:2] + np.outer(self._step_times, v_ref[:2])
+        p_des = stance_xy + self._step_times[:, None] * np.asarray(v_ref)[:2]
         p_des[:, 1] += self._lateral_offset[k]
         q, lower, upper = self._q, self._lower, self._upper
         # both axis blocks at once, as rows of (2, n) and (2, m) views
