@@ -27,29 +27,36 @@ class FastOSQP:
         self._ext = getattr(solver, "_solver", None)
         if self._ext is None or not hasattr(self._ext, "update_data_vec"):
             self._ext = None
+        self._bound_buffers: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # OSQP copies what it is given
 
     def update(self, q=None, l=None, u=None, Px=None, Ax=None) -> None:  # noqa: E741
         if self._ext is None:
             kwargs = {k: v for k, v in {"q": q, "l": l, "u": u, "Px": Px, "Ax": Ax}.items() if v is not None}
             self.solver.update(**kwargs)
             return
-        if l is not None:
-            l = np.maximum(l, -OSQP_INFINITY)  # noqa: E741
-        if u is not None:
-            u = np.minimum(u, OSQP_INFINITY)
+        if l is not None or u is not None:
+            n = len(l) if l is not None else len(u)
+            buffers = self._bound_buffers.get(n)
+            if buffers is None:
+                buffers = self._bound_buffers[n] = (np.empty(n), np.empty(n))
+            if l is not None:
+                l = np.maximum(l, -OSQP_INFINITY, out=buffers[0])  # noqa: E741
+            if u is not None:
+                u = np.minimum(u, OSQP_INFINITY, out=buffers[1])
         if q is not None or l is not None or u is not None:
             self._ext.update_data_vec(q=q, l=l, u=u)
         if Px is not None or Ax is not None:
             self._ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
 
     def solve(self) -> tuple[int, str, int, np.ndarray | None]:
-        """(status_val, status, iterations, x)."""
+        """(status_val, status, iterations, x); x is a fresh array that the caller may keep."""
         if self._ext is None:
             result = self.solver.solve(raise_error=False)
-            return result.info.status_val, result.info.status, result.info.iter, result.x
+            x = None if result.x is None else np.array(result.x)
+            return result.info.status_val, result.info.status, result.info.iter, x
         self._ext.solve()
         info = self._ext.info
-        return info.status_val, info.status, info.iter, self._ext.solution.x
+        return info.status_val, info.status, info.iter, self._ext.solution.x  # a new array per access
 
 
 @dataclass(frozen=True)
@@ -146,9 +153,9 @@ class QPWorkspace:
 
     def _result(self) -> np.ndarray | None:
         status_val, self.last_status, self.last_iterations, x = self._fast.solve()
-        if status_val not in SOLVED or x is None or not np.all(np.isfinite(x)):
+        if status_val not in SOLVED or x is None or not np.isfinite(x).all():
             return None
-        return np.array(x)
+        return x
 
     def covers(self, P: np.ndarray, A: np.ndarray) -> bool:
         """True if every nonzero of P (upper) and A lies in the fixed pattern (for tests)."""
