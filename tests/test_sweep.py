@@ -61,8 +61,12 @@ def test_sweep_finds_the_limit_every_seed_survives(tmp_path: Path, jobs: int) ->
     assert len(records) == len(result.trials) >= 2
     keys = [(r["value"], r["seed"]) for r in records]
     assert len(set(keys)) == len(keys), "a trial ran twice"
-    for value in {r["value"] for r in records if r["value"] <= LIMIT_KG}:  # a pass needs every seed
-        assert {r["seed"] for r in records if r["value"] == value} == {0, 1}
+    # a pass needs every seed: the limit was run with both (with 2 jobs a value below the limit
+    # may have been started with one seed and left when the bracket closed; it is no pass)
+    assert {r["seed"] for r in records if r["value"] == result.limit} == {0, 1}
+    for r in records:
+        if r["value"] > result.limit and r["value"] <= LIMIT_KG:
+            assert not {s["seed"] for s in records if s["value"] == r["value"]} >= {0, 1}
 
 
 def test_interrupted_sweep_resumes_without_repeating_a_trial(tmp_path: Path) -> None:
