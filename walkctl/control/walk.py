@@ -149,7 +149,16 @@ class WalkController:
         """Sole to world at touchdown: flat on the plane of ``normal``, along the heading."""
         x = self._heading[:, 0] - normal * float(self._heading[:, 0] @ normal)
         x /= np.linalg.norm(x)
-        return np.column_stack([x, np.cross(normal, x), normal])
+        rotation = np.empty((3, 3))
+        rotation[:, 0], rotation[:, 2] = x, normal
+        # normal x x written out: np.cross costs ~20x more on 3-vectors (same products and
+        # differences, bitwise equal)
+        rotation[:, 1] = (
+            normal[1] * x[2] - normal[2] * x[1],
+            normal[2] * x[0] - normal[0] * x[2],
+            normal[0] * x[1] - normal[1] * x[0],
+        )
+        return rotation
 
     # --- the tick -------------------------------------------------------------------------------
 
