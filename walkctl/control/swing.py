@@ -19,9 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def minimum_jerk(s: float) -> float:
+    """The minimum-jerk step sigma(s) on [0, 1]: 0 -> 1 with zero rate and acceleration at both
+    ends (the arcs' transitions, and the controller's other smooth blends)."""
+    return 10 * s**3 - 15 * s**4 + 6 * s**5
+
+
 def _sigma(s: float) -> tuple[float, float, float]:
     """Minimum-jerk step and its first two derivatives in s."""
-    return (10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4, 60 * s - 180 * s**2 + 120 * s**3)
+    return (minimum_jerk(s), 30 * s**2 - 60 * s**3 + 30 * s**4, 60 * s - 180 * s**2 + 120 * s**3)
 
 
 @dataclass

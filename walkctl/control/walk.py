@@ -20,7 +20,7 @@ from walkctl.control.footsteps import FootstepMPC
 from walkctl.control.gait import Gait, Mode, other
 from walkctl.control.lipm import acceleration as lipm_acceleration
 from walkctl.control.regulators import PDGains, SpeedRegulator, orientation_pd, position_pd, yaw_rotation
-from walkctl.control.swing import SwingArc
+from walkctl.control.swing import SwingArc, minimum_jerk
 from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
 from walkctl.robot.model import SIDES, RobotModel, RobotState, state_from_observation
 from walkctl.robot.state import Observation
@@ -181,7 +181,7 @@ class WalkController:
             target = self._stand_com
             if phase.mode is Mode.SHIFT:  # to the LIPM apex over the first stance foot
                 s = min(phase.time_in_mode / self.gait.shift, 1.0)
-                blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+                blend = minimum_jerk(s)
                 target = self._stand_com + (self._apex_target(state) - self._stand_com) * blend
             request = self._double_support(state, target)
         else:
@@ -271,17 +271,14 @@ class WalkController:
         # delay: the stance foot slid at the first lift-off), stiff at touchdown, where the
         # landing place matters (a soft foot throughout fails the Fig. 4 pushes)
         s_swing = min(time_in_step / step.arc.duration, 1.0)
-        kp = g.swing_position_liftoff_kp + (g.swing_position.kp - g.swing_position_liftoff_kp) * (
-            10 * s_swing**3 - 15 * s_swing**4 + 6 * s_swing**5
-        )
+        kp = g.swing_position_liftoff_kp + (g.swing_position.kp - g.swing_position_liftoff_kp) * minimum_jerk(s_swing)
         gains = PDGains.critical(kp)
         linear = position_pd(gains, transform.translation, velocity_world, position, velocity, feedforward)
         # orientation: from the lift-off attitude to flat on the ground plane, over the planar
         # part of the arc (a foot flat on a slope is not turned level into the slope)
-        _, normal = self._ground_plane(state, step.stance)
-        start, end = step.rotation_swing_at_liftoff, self._landing_rotation(normal)
+        start, end = step.rotation_swing_at_liftoff, self._landing_rotation(self._ground_normal)
         s = min(time_in_step / (step.arc.duration * step.arc.planar_share), 1.0)
-        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        blend = minimum_jerk(s)
         target = start @ pin.exp3(blend * pin.log3(start.T @ end))
         angular = orientation_pd(g.swing_orientation, rotation, omega_world, target)
         swing_acc = np.concatenate([rotation.T @ linear, rotation.T @ angular])
