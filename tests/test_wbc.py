@@ -15,11 +15,11 @@ TIGHT = QPSettings(eps_abs=1e-10, eps_rel=1e-10, max_iter=20000, polish=True)
 SUPPORTS = {"double": (True, True), "left": (True, False), "right": (False, True)}
 
 
-def _state(model: RobotModel, seed: int):
+def _state(model: RobotModel, seed: int, speed: float = 0.3):
     rng = np.random.default_rng(seed)
     q = model.standing_configuration()
     q[7:] += rng.normal(0.0, 0.05, len(q) - 7)
-    v = rng.normal(0.0, 0.3, model.nv)
+    v = rng.normal(0.0, speed, model.nv)
     return model.update(q, v)
 
 
@@ -32,7 +32,9 @@ def _request(support: str, rng: np.random.Generator) -> WbcRequest:
 @pytest.mark.parametrize("support", list(SUPPORTS))
 @pytest.mark.parametrize("seed", range(3))
 def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotModel, support: str, seed: int) -> None:
-    state = _state(model, seed)
+    # two held feet move slowly: at 0.3 rad/s on every joint, decaying their velocities at the
+    # double-support damping rate (40 /s) takes more than the torque limits
+    state = _state(model, seed, speed=0.05 if support == "double" else 0.3)
     wbc = WholeBodyController(model, friction=0.8, settings=TIGHT)
     request = _request(support, np.random.default_rng(seed))
     result = wbc.solve(state, request)
@@ -50,7 +52,7 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
         if request.in_contact[side]:
             # a stance foot does not accelerate, but for the decay of the velocity the model sees
             acc = state.jacobian_sole_local[side] @ qdd + state.bias_sole_local[side]
-            target = -wbc.contact_damping * state.velocity_sole_local[side]
+            target = -wbc.damping_for(request.in_contact) * state.velocity_sole_local[side]
             assert np.max(np.abs(acc - target)) < 1e-6
             assert fz >= -1e-6
             assert abs(fx) <= mu * fz + 1e-6 and abs(fy) <= mu * fz + 1e-6

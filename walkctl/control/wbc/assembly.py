@@ -180,12 +180,13 @@ class Assembly:
         np.negative(h[:6], out=lo[self.rows_fb])
         up[self.rows_fb] = lo[self.rows_fb]
         if not relaxed:
+            damping = wbc.damping_for(contact)
             for side in SIDES:
                 if contact[side]:
                     rows = self.rows_acc[side]
                     np.negative(state.bias_sole_local[side], out=lo[rows])
-                    if wbc.contact_damping:  # off by default: no work at 1 kHz
-                        lo[rows] -= wbc.contact_damping * state.velocity_sole_local[side]
+                    if damping:  # no work when off
+                        lo[rows] -= damping * state.velocity_sole_local[side]
                     up[rows] = lo[rows]
         h_leg = h.take(self.leg_v)
         np.subtract(self._neg_effort, h_leg, out=lo[self.rows_tau])
