@@ -130,7 +130,8 @@ def test_the_experiment_chooses_the_robot_model(tmp_path: Path, monkeypatch) -> 
 
 @pytest.mark.slow
 def test_walks_up_a_constant_slope_with_the_feet_flat_on_it() -> None:
-    """The swing foot lands on the plane of the stance sole, not level: 0.06 rad (3.4 deg) up.
+    """The swing foot lands on the ground's plane (its own last footprint's), not level: 0.06 rad
+    (3.4 deg) up.
     With the feet held level (the code before ground-following) the robot fell on 0.02 rad."""
     summary = _run(
         "walk",

@@ -47,6 +47,8 @@ class WalkGains:
     ground_still_rate: float = 0.3  # [rad/s] ... while it turns slower than this
     ground_tau: float = 0.02  # [s] low-pass of the tilt estimate
     max_ground_tilt: float = 0.15  # [rad] a larger stance-sole tilt is taken as this much
+    own_footprint: bool = True  # the swing foot lands on the plane of its own last footprint, else
+    # on the plane of the stance sole
 
 
 @dataclass
@@ -56,9 +58,16 @@ class _Step:
     stance_sole_in_world: np.ndarray
     arc: SwingArc
     rotation_swing_at_liftoff: np.ndarray  # (3, 3) sole to world
+    footprint: np.ndarray  # (3,) world: where the swing foot's sole last stood settled on the ground
+    footprint_normal: np.ndarray  # (3,) world: the ground's normal there
     com_at_start: np.ndarray = field(default_factory=lambda: np.zeros(2))
     start_time: float = 0.0
     landed_early: bool = False
+    # sums over the ticks the stance sole was sampled still (``_track_ground``): its centre and
+    # its (bounded) normal; their means are the stance foot's footprint for its next swing
+    settled_sole_sum: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    settled_normal_sum: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    settled_count: int = 0
 
 
 class WalkController:
@@ -118,20 +127,40 @@ class WalkController:
         duration = self.gait.step_duration(index)
         arc = SwingArc(start, target, duration, self.gains.swing_height)
         rotation = state.transform_sole_to_world[swing].rotation.copy()
-        return _Step(index, stance, stance_sole, arc, rotation, state.position_com_in_world[:2].copy(), now)
+        # this swing foot was the last stance foot: its footprint is the mean pose of its sole
+        # while it stood still, not its pose at lift-off, when it is already tipping over its
+        # toe or an edge (on the rough terrain its centre was then 2-8 mm above the ground, 1-2
+        # mm when settled, and on flat ground at 0.5 m/s its tilt up to 0.008 rad off)
+        previous = self._step
+        if previous is not None and previous.settled_count > 0:
+            footprint = previous.settled_sole_sum / previous.settled_count
+            footprint_normal = previous.settled_normal_sum / np.linalg.norm(previous.settled_normal_sum)
+        else:  # the first step, or a stance sole never still: its lift-off pose and the estimate
+            footprint, footprint_normal = start.copy(), self._ground_normal.copy()
+        return _Step(
+            index,
+            stance,
+            stance_sole,
+            arc,
+            rotation,
+            footprint,
+            footprint_normal,
+            state.position_com_in_world[:2].copy(),
+            now,
+        )
 
-    def _track_ground(self, state: RobotState, stance: str) -> None:
+    def _track_ground(self, state: RobotState, stance: str) -> np.ndarray | None:
         """The ground's tilt as the settled stance sole sees it: a sole held flat on the ground
         lies in its plane. Followed (low-passed over ``ground_tau``) only while the sole is
         still, from ``ground_sample_time`` after touchdown: a foot landing on its edge or
         tipping on it is not taken for the ground. Bounded by ``max_ground_tilt``; horizontal
-        with ``follow_ground`` off."""
+        with ``follow_ground`` off. Returns the sampled (bounded) normal, None if not sampled."""
         g = self.gains
         if not g.follow_ground:
-            return
+            return None
         omega = state.velocity_sole_local[stance][3:]
         if float(omega @ omega) > g.ground_still_rate**2:
-            return
+            return None
         normal = state.transform_sole_to_world[stance].rotation[:, 2]
         tilt = float(np.arccos(min(normal[2], 1.0)))
         if tilt > g.max_ground_tilt:
@@ -139,11 +168,31 @@ class WalkController:
             normal = np.array([*(np.sin(g.max_ground_tilt) * horizontal), np.cos(g.max_ground_tilt)])
         estimate = self._ground_normal + min(1.0, self.dt / g.ground_tau) * (normal - self._ground_normal)
         self._ground_normal = estimate / np.linalg.norm(estimate)
+        return normal
 
     def _ground_plane(self, state: RobotState, stance: str) -> tuple[np.ndarray, np.ndarray]:
         """The ground under the next footsteps: (a point, unit normal) in world, the plane of
         the last sampled tilt through the stance sole's centre."""
         return state.transform_sole_to_world[stance].translation, self._ground_normal
+
+    def _landing_plane(self, state: RobotState, step: _Step) -> tuple[np.ndarray, np.ndarray]:
+        """The ground the swing foot lands on at P[1]: (a point, unit normal) in world.
+
+        With ``own_footprint`` (and ``follow_ground``), the plane of the swing foot's own last
+        footprint: the mean pose of its sole while it last stood still. P[1] lies
+        one stride ahead of it on the same foot's track, while the stance sole is a foot's
+        width aside. On curved ground a plane misses by about half the curvature times the
+        squared distance, and the stance plane's extrapolation across the width is the larger
+        miss: on the 10 % rough terrain (``terrain.yaml``, 0.2 m/s) its height at P[1] was up
+        to 17 mm above the ground (rms 7 mm; the swing foot still in the air at the switch,
+        then landing tilted on an edge: the robot fell at 25.1 s), the own footprint's plane's
+        up to 4.4 mm (rms 1.2-1.4 mm, seeds 0 and 1), and the own footprint's tilt predicts
+        the tilt at P[1] about twice as well (diagnostic runs against the true ground,
+        docs/results.md). On a plane both are the same plane. Else the
+        stance sole's plane (``_ground_plane``), the code before this."""
+        if self.gains.follow_ground and self.gains.own_footprint:
+            return step.footprint, step.footprint_normal
+        return self._ground_plane(state, step.stance)
 
     def _landing_rotation(self, normal: np.ndarray) -> np.ndarray:
         """Sole to world at touchdown: flat on the plane of ``normal``, along the heading."""
@@ -197,7 +246,11 @@ class WalkController:
                 self._step = self._begin_step(state, phase.step, phase.stance, now)
             step = self._step
             if phase.time_in_mode >= self.gains.ground_sample_time:
-                self._track_ground(state, step.stance)
+                sampled = self._track_ground(state, step.stance)
+                if sampled is not None:
+                    step.settled_sole_sum += state.transform_sole_to_world[step.stance].translation
+                    step.settled_normal_sum += sampled
+                    step.settled_count += 1
             t_mpc = time.perf_counter()
             ramp = min(
                 1.0,
@@ -222,6 +275,10 @@ class WalkController:
             self._plan = plan
             origin, normal = self._ground_plane(state, step.stance)
             heights = origin[2] - (plan.footsteps - origin[:2]) @ normal[:2] / normal[2]
+            landing_origin, landing_normal = self._landing_plane(state, step)
+            heights[0] = (
+                landing_origin[2] - (plan.footsteps[0] - landing_origin[:2]) @ landing_normal[:2] / landing_normal[2]
+            )
             step.arc.target_in_world[:2] = plan.footsteps[0]
             step.arc.target_in_world[2] = heights[0] - self.gains.landing_depth
             planned = np.column_stack([plan.footsteps, heights])
@@ -274,9 +331,11 @@ class WalkController:
         kp = g.swing_position_liftoff_kp + (g.swing_position.kp - g.swing_position_liftoff_kp) * minimum_jerk(s_swing)
         gains = PDGains.critical(kp)
         linear = position_pd(gains, transform.translation, velocity_world, position, velocity, feedforward)
-        # orientation: from the lift-off attitude to flat on the ground plane, over the planar
-        # part of the arc (a foot flat on a slope is not turned level into the slope)
-        start, end = step.rotation_swing_at_liftoff, self._landing_rotation(self._ground_normal)
+        # orientation: from the lift-off attitude to flat on the landing plane (of the own
+        # footprint, ``_landing_plane``), over the planar part of the arc (a foot flat on a
+        # slope is not turned level into the slope)
+        normal = step.footprint_normal if g.own_footprint else self._ground_normal
+        start, end = step.rotation_swing_at_liftoff, self._landing_rotation(normal)
         s = min(time_in_step / (step.arc.duration * step.arc.planar_share), 1.0)
         blend = minimum_jerk(s)
         target = start @ pin.exp3(blend * pin.log3(start.T @ end))
