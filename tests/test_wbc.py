@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -32,11 +34,13 @@ def _request(support: str, rng: np.random.Generator) -> WbcRequest:
 @pytest.mark.parametrize("support", list(SUPPORTS))
 @pytest.mark.parametrize("seed", range(3))
 def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotModel, support: str, seed: int) -> None:
-    # two held feet move slowly: at 0.3 rad/s on every joint, decaying their velocities at the
-    # double-support damping rate (40 /s) takes more than the torque limits
+    # double support with the walking controller's stand-phase damping; two held feet move
+    # slowly (decaying 0.3 rad/s on every joint at 40 /s takes more than the torque limits)
     state = _state(model, seed, speed=0.05 if support == "double" else 0.3)
     wbc = WholeBodyController(model, friction=0.8, settings=TIGHT)
     request = _request(support, np.random.default_rng(seed))
+    if support == "double":
+        request = replace(request, contact_damping=40.0)
     result = wbc.solve(state, request)
     assert result.solved, result.status
     qdd, tau, lam = result.joint_accelerations, result.torques, result.wrench_sole_local
@@ -52,7 +56,7 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
         if request.in_contact[side]:
             # a stance foot does not accelerate, but for the decay of the velocity the model sees
             acc = state.jacobian_sole_local[side] @ qdd + state.bias_sole_local[side]
-            target = -wbc.damping_for(request.in_contact) * state.velocity_sole_local[side]
+            target = -request.contact_damping * state.velocity_sole_local[side]
             assert np.max(np.abs(acc - target)) < 1e-6
             assert fz >= -1e-6
             assert abs(fx) <= mu * fz + 1e-6 and abs(fy) <= mu * fz + 1e-6

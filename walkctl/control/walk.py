@@ -47,6 +47,8 @@ class WalkGains:
     ground_still_rate: float = 0.3  # [rad/s] ... while it turns slower than this
     ground_tau: float = 0.02  # [s] low-pass of the tilt estimate
     max_ground_tilt: float = 0.15  # [rad] a larger stance-sole tilt is taken as this much
+    stand_contact_damping: float = 40.0  # [1/s] the feet's velocity damping in the QP while standing
+    # and shifting the weight (docs/wbc.md); not after an early touchdown
     own_footprint: bool = True  # the swing foot lands on the plane of its own last footprint, else
     # on the plane of the stance sole
 
@@ -107,7 +109,12 @@ class WalkController:
         com = position_pd(
             self.gains.com_double_support, state.position_com_in_world, state.velocity_com_in_world, target
         )
-        return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
+        return WbcRequest(
+            dict.fromkeys(SIDES, True),
+            com,
+            self._upright_torso(state),
+            contact_damping=self.gains.stand_contact_damping,
+        )
 
     def _apex_target(self, state: RobotState) -> np.ndarray:
         """Where the CoM is at rest mid-step in the periodic gait of width d: (d/2)/cosh(T/2tau)

@@ -180,7 +180,7 @@ class Assembly:
         np.negative(h[:6], out=lo[self.rows_fb])
         up[self.rows_fb] = lo[self.rows_fb]
         if not relaxed:
-            damping = wbc.damping_for(contact)
+            damping = request.contact_damping
             for side in SIDES:
                 if contact[side]:
                     rows = self.rows_acc[side]

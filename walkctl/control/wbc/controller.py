@@ -41,6 +41,9 @@ class WbcRequest:
     acceleration_com_in_world: np.ndarray  # [m/s^2]
     angular_acceleration_base_in_world: np.ndarray  # [rad/s^2]
     acceleration_sole_local: dict[str, np.ndarray] = field(default_factory=dict)  # swing feet, 6D
+    # [1/s] the stance feet's contact rows become J qdd + Jdot v = -k J v: a velocity the model
+    # sees at a foot the ground holds decays (docs/wbc.md); 0 is the paper's xdd = 0
+    contact_damping: float = 0.0
 
 
 @dataclass
@@ -92,12 +95,6 @@ class WholeBodyController:
         knees = [i for i, n in enumerate(LEG_JOINT_NAMES) if n.endswith("_kny")]
         self.leg_lower[knees] = np.maximum(self.leg_lower[knees], min_knee_flexion)
         self.limit_horizon = 0.05  # [s]
-        # [1/s] rate at which a stance-foot velocity the model sees decays (docs/wbc.md): off in
-        # single support, on while both feet are held (a velocity the model sees at a foot
-        # the ground holds still then cannot drift the posture; measured: the link-length error
-        # of Table II no longer falls in the stand phase)
-        self.contact_damping = 0.0
-        self.double_support_damping = 40.0
         self.limit_acceleration = 400.0  # [rad/s^2]
         self.fallback_decay = fallback_decay
         self._reg_qdd = tasks.weighted(
@@ -167,7 +164,7 @@ class WholeBodyController:
                 cons.floating_base_dynamics(state, L),
                 *[
                     cons.contact_acceleration(
-                        state, L, s, request.in_contact[s] and not relaxed, self.damping_for(request.in_contact)
+                        state, L, s, request.in_contact[s] and not relaxed, request.contact_damping
                     )
                     for s in SIDES
                 ],
@@ -218,10 +215,6 @@ class WholeBodyController:
         self._assembly.check(state)
 
     # --- solve ------------------------------------------------------------------------------
-
-    def damping_for(self, in_contact: dict[str, bool]) -> float:
-        """The stance feet's velocity damping [1/s] for this support."""
-        return self.double_support_damping if all(in_contact.values()) else self.contact_damping
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
         if self.workspace is None:
