@@ -146,10 +146,10 @@ def test_walks_up_a_constant_slope_with_the_feet_flat_on_it() -> None:
 
 @pytest.mark.slow
 def test_walks_over_unperceived_rough_terrain() -> None:
-    """Fig. 5's ground (0.088 m max - min, terrain seed 1): the swing foot lands on the plane of
-    its own last footprint. On the stance sole's plane (``own_footprint`` off, the code before)
-    the robot fell at 12.2 s here."""
-    summary = _run("terrain", "world.terrain.seed=1", duration=16.0)
+    """Fig. 5's ground (0.088 m max - min; runs up to 33 s share one terrain): the swing foot
+    lands on the plane of its own last footprint. On the stance sole's plane (``own_footprint``
+    off, the code before) the robot fell at 18.7 s here; with it, it walks 33 s."""
+    summary = _run("terrain", duration=21.0)
     assert not summary["fell"], summary["fall_reason"]
-    assert summary["distance"][0] > 2.5
+    assert summary["distance"][0] > 3.5
     assert summary["max_torque_ratio"] <= 1.0
