@@ -42,7 +42,8 @@ class WalkGains:
     # touched down: it is a contact from then to the scheduled switch (0 turns this off)
     early_contact_speed: float = 0.03  # [m/s] ... and has stopped descending faster than this
     early_contact_after: float = 0.6  # fraction of the swing after which a touchdown is looked for
-    follow_ground: bool = True  # land on the plane of the stance sole (slopes), else level at its height
+    follow_ground: bool = True  # land on the ground's sensed plane (slopes; see own_footprint), else
+    # level at the stance sole's height
     ground_sample_time: float = 0.05  # [s] after touchdown the stance sole starts to give the ground's tilt
     ground_still_rate: float = 0.3  # [rad/s] ... while it turns slower than this
     ground_tau: float = 0.02  # [s] low-pass of the tilt estimate
@@ -202,6 +203,11 @@ class WalkController:
             return step.footprint, step.footprint_normal
         return self._ground_plane(state, step.stance)
 
+    @staticmethod
+    def _plane_heights(origin: np.ndarray, normal: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Heights [m] at the points ``xy`` (..., 2) of the plane through ``origin`` with ``normal``."""
+        return origin[2] - (xy - origin[:2]) @ normal[:2] / normal[2]
+
     def _landing_rotation(self, normal: np.ndarray) -> np.ndarray:
         """Sole to world at touchdown: flat on the plane of ``normal``, along the heading."""
         x = self._heading[:, 0] - normal * float(self._heading[:, 0] @ normal)
@@ -281,12 +287,8 @@ class WalkController:
             )
             mpc_ms = (time.perf_counter() - t_mpc) * 1e3
             self._plan = plan
-            origin, normal = self._ground_plane(state, step.stance)
-            heights = origin[2] - (plan.footsteps - origin[:2]) @ normal[:2] / normal[2]
-            landing_origin, landing_normal = self._landing_plane(state, step)
-            heights[0] = (
-                landing_origin[2] - (plan.footsteps[0] - landing_origin[:2]) @ landing_normal[:2] / landing_normal[2]
-            )
+            heights = self._plane_heights(*self._ground_plane(state, step.stance), plan.footsteps)
+            heights[0] = self._plane_heights(*self._landing_plane(state, step), plan.footsteps[0])
             step.arc.target_in_world[:2] = plan.footsteps[0]
             step.arc.target_in_world[2] = heights[0] - self.gains.landing_depth
             planned = np.column_stack([plan.footsteps, heights])
@@ -342,7 +344,7 @@ class WalkController:
         # orientation: from the lift-off attitude to flat on the landing plane (of the own
         # footprint, ``_landing_plane``), over the planar part of the arc (a foot flat on a
         # slope is not turned level into the slope)
-        normal = step.footprint_normal if g.own_footprint else self._ground_normal
+        _, normal = self._landing_plane(state, step)
         start, end = step.rotation_swing_at_liftoff, self._landing_rotation(normal)
         s = min(time_in_step / (step.arc.duration * step.arc.planar_share), 1.0)
         blend = minimum_jerk(s)
