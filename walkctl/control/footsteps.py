@@ -44,6 +44,8 @@ class FootstepWeights:
     velocity: float = 1.0
     placement: float = 0.1
     end_velocity: float = 0.0
+    boundary_velocity: float = 1.0  # the CoM velocity at each planned touchdown, to the periodic
+    # gait's (damps the limping gaits the average-velocity cost leaves; 0: the paper's cost)
 
 
 @dataclass
@@ -89,7 +91,12 @@ class FootstepMPC:
         E = np.zeros((1, n))
         E[0, self._cd[N]] = 1.0
         w = weights
-        H_axis = 2 * (w.velocity * V.T @ V + w.placement * Pp.T @ Pp + w.end_velocity * E.T @ E)
+        # the CoM velocity at the end of the steps on P[1..N] (cd_2..cd_{N+1}; cd_1 ends this step)
+        Bd = np.zeros((N, n))
+        Bd[np.arange(N), self._cd[1:]] = 1.0
+        H_axis = 2 * (
+            w.velocity * V.T @ V + w.placement * Pp.T @ Pp + w.end_velocity * E.T @ E + w.boundary_velocity * Bd.T @ Bd
+        )
         H_axis += 1e-9 * np.eye(n)
         # constraints (one axis): s_1 = given (2 rows); s_{i+1} - A s_i - B p_i = 0 (2N rows);
         # reach p_i - p_{i-1} in [lo, hi] (N rows; p_0 is the stance foot, moved into the bounds)
@@ -119,6 +126,19 @@ class FootstepMPC:
         self._alternate = np.where(self._i % 2 == 1, 1.0, -1.0)
         self._q_velocity = -2 * weights.velocity * V.sum(axis=0)  # times v_ref of the axis
         self._q_velocity[self._cd[N]] += -2 * weights.end_velocity
+        # The periodic LIPM gait (steps vT + (i mod 2) d k, CoM symmetric about each foot) ends
+        # each step with the velocity v T (1 + ch) / (2 tau sh) along v, plus laterally
+        # k (-1)^i (d / 2) (ch - 1) / (tau sh). The average-velocity cost alone leaves a family of
+        # limping gaits (step lengths alternating about vT, each step's average velocity exact)
+        # nearly undamped: in the LIPM alone a limp decays by only ~9 % a step.
+        tau = float(np.sqrt(com_height / 9.81))
+        ch, sh = float(np.cosh(step_period / tau)), float(np.sinh(step_period / tau))
+        self._boundary_gain = -2 * weights.boundary_velocity
+        self._boundary_per_velocity = step_period * (1 + ch) / (2 * tau * sh)
+        self._boundary_lateral = {
+            k: k * np.where(self._i % 2 == 0, 1.0, -1.0) * (foot_separation / 2) * (ch - 1) / (tau * sh)
+            for k in (-1.0, 1.0)
+        }
         self._q = np.zeros(2 * n)
         self._lower = np.zeros(2 * rows)
         self._upper = np.zeros(2 * rows)
@@ -179,6 +199,11 @@ class FootstepMPC:
         q_axes = q.reshape(2, n)
         np.multiply(self._q_velocity, np.asarray(v_ref)[:2, None], out=q_axes)
         q_axes[:, :N] += self._placement_gain * p_des.T  # the p_i are the first N of each block
+        if self._boundary_gain:
+            boundary = np.empty((2, N))
+            boundary[:] = self._boundary_per_velocity * np.asarray(v_ref)[:2, None]
+            boundary[1] += self._boundary_lateral[k]
+            q_axes[:, self._cd[1:]] += self._boundary_gain * boundary
         lower.reshape(2, m)[:, :2] = s1.T
         upper.reshape(2, m)[:, :2] = s1.T
         lim = self.limits

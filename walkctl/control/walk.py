@@ -48,9 +48,9 @@ class WalkGains:
     ground_still_rate: float = 0.3  # [rad/s] ... while it turns slower than this
     ground_tau: float = 0.02  # [s] low-pass of the tilt estimate
     max_ground_tilt: float = 0.15  # [rad] a larger stance-sole tilt is taken as this much
-    stand_contact_damping: float = 0.0  # [1/s] the feet's velocity damping in the QP while standing
-    # and shifting the weight (docs/wbc.md: 40 holds the link-length error's stand phase, but
-    # slope.yaml then fell at 65.3 s); 0 is the paper's xdd = 0
+    stand_contact_damping: float = 40.0  # [1/s] the feet's velocity damping in the QP while standing
+    # and shifting the weight (docs/wbc.md: it holds the link-length error's stand phase, where
+    # the model's left sole is centimetres from the real one); 0 is the paper's xdd = 0
     own_footprint: bool = True  # the swing foot lands on the plane of its own last footprint, else
     # on the plane of the stance sole
 
