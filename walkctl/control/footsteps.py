@@ -44,7 +44,7 @@ class FootstepWeights:
     velocity: float = 1.0
     placement: float = 0.1
     end_velocity: float = 0.0
-    boundary_velocity: float = 1.0  # the CoM velocity at each planned touchdown, to the periodic
+    boundary_velocity: float = 0.3  # the CoM velocity at each planned touchdown, to the periodic
     # gait's (damps the limping gaits the average-velocity cost leaves; 0: the paper's cost)
 
 
