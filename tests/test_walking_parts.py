@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from walkctl.control.footsteps import FootstepMPC
+from walkctl.control.footsteps import FootstepMPC, FootstepWeights
 from walkctl.control.gait import Gait, Mode
 from walkctl.control.lipm import GRAVITY, acceleration, transition
 from walkctl.control.regulators import SpeedRegulator
@@ -43,12 +43,13 @@ def _simulate(
     stance=(0.0, 0.09),
     left: bool = True,
     in_step: float = 0.25,
+    weights: FootstepWeights = FootstepWeights(),
 ):
     """The MPC closing the loop on an ideal LIPM (footsteps land where planned), re-planning
     every ``replan_every`` ms to keep the test fast. Returns (t, x, y) history, footsteps and
     the final CoM velocity."""
     T, z0, dt = 0.5, 1.05, 1e-3
-    mpc = FootstepMPC(5, T, z0, d)
+    mpc = FootstepMPC(5, T, z0, d, weights=weights)
     com, vel, stance = np.array(com, float), np.array(vel, float), np.array(stance, float)
     steps, history = [stance.copy()], []
     plan = None
@@ -87,6 +88,38 @@ def test_mpc_recovers_from_a_lateral_velocity_kick() -> None:
     assert gaps[0] > 0.35, "the first step is a wide, catching step"
     assert np.all(np.abs(gaps[-4:] - gaps[-1]) < 0.02) and gaps[-1] < 0.3, "back to a regular gait"
     assert abs(vel[1]) < 0.5
+
+
+def _limp(weights: FootstepWeights) -> np.ndarray:
+    """|L[k+1] - L[k]| of the step lengths after the periodic 0.3 m/s gait is kicked forward at
+    a touchdown (0.05 m/s): the limp that follows, step by step."""
+    T, z0, v = 0.5, 1.05, 0.3
+    tau = math.sqrt(z0 / GRAVITY)
+    ch, sh = math.cosh(T / tau), math.sinh(T / tau)
+    boundary_x = v * T * (1 + ch) / (2 * tau * sh)  # the periodic gait's velocity at touchdown
+    boundary_y = 0.125 * (ch - 1) / (tau * sh)
+    _, steps, _ = _simulate(
+        (v, 0.0),
+        seconds=10.0,
+        com=(-v * T / 2, 0.0),
+        vel=(boundary_x + 0.05, -boundary_y),
+        stance=(0.0, -0.125),
+        left=False,
+        in_step=0.0,
+        weights=weights,
+    )
+    return np.abs(np.diff(np.diff(steps[:, 0])))
+
+
+def test_mpc_damps_a_limp() -> None:
+    """The average-velocity cost alone leaves limping gaits (step lengths alternating about
+    vT, each step's average velocity exact) nearly undamped; the touchdown-velocity term
+    (``boundary_velocity``) removes a limp within a few strides. The 0.055 rad slope run limped
+    from the start without it and fell at 20.9 s (docs/controller.md)."""
+    damped, paper = _limp(FootstepWeights()), _limp(FootstepWeights(boundary_velocity=0.0))
+    assert damped[0] > 0.05 and paper[0] > 0.05, "the kick starts a limp"
+    assert damped[8:].max() < 0.005, damped.round(3)
+    assert paper[8:12].max() > 0.03, paper.round(3)  # without it, still limping 4 strides on
 
 
 def test_mpc_pins_the_next_step_when_asked() -> None:
