@@ -129,6 +129,21 @@ def test_the_experiment_chooses_the_robot_model(tmp_path: Path, monkeypatch) -> 
 
 
 @pytest.mark.slow
+def test_steps_in_place_with_the_paper_s_link_length_error() -> None:
+    """Table II: the simulated left thigh 10 cm longer and shank 10 cm shorter than the model.
+    With both feet held rigidly while standing (``stand_contact_damping`` 0) the model's left
+    sole, centimetres from the real one, makes the two contacts fight and the robot fell at
+    0.53 s; here it stands, shifts its weight and steps in place."""
+    summary = _run(
+        "model_error", "robot.added_mass={}", "robot.link_length={l_uleg: 0.1, l_lleg: -0.1}", duration=8.0
+    )
+    assert not summary["fell"], summary["fall_reason"]
+    assert summary["steps_taken"] >= 12
+    assert np.linalg.norm(summary["distance"]) < 0.3
+    assert summary["max_torque_ratio"] <= 1.0
+
+
+@pytest.mark.slow
 def test_walks_up_a_constant_slope_with_the_feet_flat_on_it() -> None:
     """The swing foot lands on the ground's plane (its own last footprint's), not level: 0.06 rad
     (3.4 deg) up.
