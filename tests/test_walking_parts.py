@@ -116,7 +116,7 @@ def test_mpc_damps_a_limp() -> None:
     vT, each step's average velocity exact) nearly undamped; the touchdown-velocity term
     (``boundary_velocity``) removes a limp within a few strides. The 0.055 rad slope run limped
     from the start without it and fell at 20.9 s (docs/controller.md)."""
-    damped, paper = _limp(FootstepWeights()), _limp(FootstepWeights(boundary_velocity=0.0))
+    damped, paper = _limp(FootstepWeights()), _limp(FootstepWeights(boundary_velocity=(0.0, 0.0)))
     assert damped[0] > 0.05 and paper[0] > 0.05, "the kick starts a limp"
     assert damped[8:].max() < 0.005, damped.round(3)
     assert paper[8:12].max() > 0.03, paper.round(3)  # without it, still limping 4 strides on

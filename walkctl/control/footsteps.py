@@ -44,8 +44,10 @@ class FootstepWeights:
     velocity: float = 1.0
     placement: float = 0.1
     end_velocity: float = 0.0
-    boundary_velocity: float = 0.3  # the CoM velocity at each planned touchdown, to the periodic
-    # gait's (damps the limping gaits the average-velocity cost leaves; 0: the paper's cost)
+    # (x, y) world axes: the CoM velocity at each planned touchdown, to the periodic gait's. Along
+    # x (the robot's heading) it damps the limping gaits the average-velocity cost leaves; along
+    # y it cost push recovery (docs/controller.md). (0, 0): the paper's cost
+    boundary_velocity: tuple[float, float] = (0.3, 0.0)
 
 
 @dataclass
@@ -94,10 +96,8 @@ class FootstepMPC:
         # the CoM velocity at the end of the steps on P[1..N] (cd_2..cd_{N+1}; cd_1 ends this step)
         Bd = np.zeros((N, n))
         Bd[np.arange(N), self._cd[1:]] = 1.0
-        H_axis = 2 * (
-            w.velocity * V.T @ V + w.placement * Pp.T @ Pp + w.end_velocity * E.T @ E + w.boundary_velocity * Bd.T @ Bd
-        )
-        H_axis += 1e-9 * np.eye(n)
+        H_common = 2 * (w.velocity * V.T @ V + w.placement * Pp.T @ Pp + w.end_velocity * E.T @ E)
+        H_axes = [H_common + 2 * w_b * Bd.T @ Bd + 1e-9 * np.eye(n) for w_b in w.boundary_velocity]
         # constraints (one axis): s_1 = given (2 rows); s_{i+1} - A s_i - B p_i = 0 (2N rows);
         # reach p_i - p_{i-1} in [lo, hi] (N rows; p_0 is the stance foot, moved into the bounds)
         rows = 2 + 2 * N + N
@@ -114,7 +114,7 @@ class FootstepMPC:
             if i > 0:
                 C[2 + 2 * N + i, self._p[i - 1]] = -1.0
         self._rows_axis = rows
-        self._H = sp.block_diag([H_axis, H_axis], format="csc")
+        self._H = sp.block_diag(H_axes, format="csc")
         self._C = sp.block_diag([C, C], format="csc")
         self._solver: osqp.OSQP | None = None
         self._fast: FastOSQP | None = None
@@ -130,10 +130,11 @@ class FootstepMPC:
         # each step with the velocity v T (1 + ch) / (2 tau sh) along v, plus laterally
         # k (-1)^i (d / 2) (ch - 1) / (tau sh). The average-velocity cost alone leaves a family of
         # limping gaits (step lengths alternating about vT, each step's average velocity exact)
-        # nearly undamped: in the LIPM alone a limp decays by only ~9 % a step.
+        # nearly undamped: in the LIPM alone a limp decays by only ~10 % a step.
         tau = float(np.sqrt(com_height / 9.81))
         ch, sh = float(np.cosh(step_period / tau)), float(np.sinh(step_period / tau))
-        self._boundary_gain = -2 * weights.boundary_velocity
+        self._boundary_gain = -2 * np.asarray(weights.boundary_velocity, float)[:, None]  # (2, 1)
+        self._boundary_on = bool(np.any(self._boundary_gain))
         self._boundary_per_velocity = step_period * (1 + ch) / (2 * tau * sh)
         self._boundary_lateral = {
             k: k * np.where(self._i % 2 == 0, 1.0, -1.0) * (foot_separation / 2) * (ch - 1) / (tau * sh)
@@ -199,7 +200,7 @@ class FootstepMPC:
         q_axes = q.reshape(2, n)
         np.multiply(self._q_velocity, np.asarray(v_ref)[:2, None], out=q_axes)
         q_axes[:, :N] += self._placement_gain * p_des.T  # the p_i are the first N of each block
-        if self._boundary_gain:
+        if self._boundary_on:
             boundary = np.empty((2, N))
             boundary[:] = self._boundary_per_velocity * np.asarray(v_ref)[:2, None]
             boundary[1] += self._boundary_lateral[k]
