@@ -134,9 +134,7 @@ def test_steps_in_place_with_the_paper_s_link_length_error() -> None:
     With both feet held rigidly while standing (``stand_contact_damping`` 0) the model's left
     sole, centimetres from the real one, makes the two contacts fight and the robot fell at
     0.53 s; here it stands, shifts its weight and steps in place."""
-    summary = _run(
-        "model_error", "robot.added_mass={}", "robot.link_length={l_uleg: 0.1, l_lleg: -0.1}", duration=8.0
-    )
+    summary = _run("model_error", "robot.added_mass={}", "robot.link_length={l_uleg: 0.1, l_lleg: -0.1}", duration=8.0)
     assert not summary["fell"], summary["fall_reason"]
     assert summary["steps_taken"] >= 12
     assert np.linalg.norm(summary["distance"]) < 0.3
