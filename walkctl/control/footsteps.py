@@ -6,6 +6,8 @@ q[0] now, the stance foot P[0] for the remaining time t_r of this step, and T pe
 Cost:   w_v sum_i || (c[i+1] - c[i]) / T - v_ref ||^2     (average CoM velocity of each step)
       + w_p sum_i || P[i] - P_des[i] ||^2                   (Eq. 11)
       + w_e || cdot[N+1] - v_ref ||^2                       (end-of-horizon velocity, small)
+      + w_b sum_i || cdot[i+1] - cdot_b[i] ||^2             (touchdown velocity of the periodic
+                                                             gait, per axis; ours: damps limps)
     P_des[i] = P[0] + i T v_ref + (i mod 2) [0, d k],  k = +1 in right support, -1 in left.
 Constraints a real robot needs: each step within kinematic reach of the previous foot, and
 the feet never crossing (the lateral gap keeps its sign and stays >= min_width).
@@ -44,10 +46,11 @@ class FootstepWeights:
     velocity: float = 1.0
     placement: float = 0.1
     end_velocity: float = 0.0
-    # (x, y) world axes: the CoM velocity at each planned touchdown, to the periodic gait's. Along
-    # x (the robot's heading) it damps the limping gaits the average-velocity cost leaves; along
-    # y it cost push recovery (docs/controller.md). (0, 0): the paper's cost
-    boundary_velocity: tuple[float, float] = (0.3, 0.0)
+    # (x, y) world axes: the CoM velocity at each planned touchdown, to the periodic gait's: it
+    # damps the limping gaits the average-velocity cost leaves (docs/controller.md, Limping;
+    # along x only the lateral walking push did better, the link-length error and delay worse).
+    # (0, 0): the paper's cost
+    boundary_velocity: tuple[float, float] = (0.3, 0.3)
 
 
 @dataclass
