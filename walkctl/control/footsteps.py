@@ -27,7 +27,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from walkctl.control.lipm import transition
+from walkctl.control.lipm import time_constant, transition
 from walkctl.control.wbc.qp import FastOSQP
 
 
@@ -134,7 +134,7 @@ class FootstepMPC:
         # k (-1)^i (d / 2) (ch - 1) / (tau sh). The average-velocity cost alone leaves a family of
         # limping gaits (step lengths alternating about vT, each step's average velocity exact)
         # nearly undamped: in the LIPM alone a limp decays by only ~10 % a step.
-        tau = float(np.sqrt(com_height / 9.81))
+        tau = time_constant(com_height)
         ch, sh = float(np.cosh(step_period / tau)), float(np.sinh(step_period / tau))
         self._boundary_gain = -2 * np.asarray(weights.boundary_velocity, float)[:, None]  # (2, 1)
         self._boundary_on = bool(np.any(self._boundary_gain))
