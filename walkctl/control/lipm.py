@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-GRAVITY = 9.81
+from walkctl.constants import GRAVITY
 
 
 def time_constant(com_height: float) -> float:

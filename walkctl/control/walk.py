@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from walkctl.config import ControllerConfig
+from walkctl.constants import GRAVITY
 from walkctl.control.controller import ControlOutput
 from walkctl.control.footsteps import FootstepMPC
 from walkctl.control.gait import Gait, Mode, other
@@ -123,7 +124,7 @@ class WalkController:
         inside the stance foot (Eq. 6 with a symmetric orbit)."""
         first = self._sole(state, self.gait.first_stance)[:2]
         inward = 1.0 if self.gait.first_stance == "right" else -1.0
-        tau = np.sqrt(self.config.com_height / 9.81)
+        tau = np.sqrt(self.config.com_height / GRAVITY)
         apex = self.config.foot_separation / 2 / np.cosh(self.config.step_period / (2 * tau))
         return np.array([self._stand_com[0], first[1] + inward * apex])
 

@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from walkctl import WalkctlError
+from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
 from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim._pybullet import quiet_stdout
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 
-GRAVITY = 9.81
 #: Links whose ground contact is normal; any other link touching the ground is a fall.
 FOOT_LINKS = ("l_foot", "r_foot")
 _ORIGIN = (0.0, 0.0, 0.0)

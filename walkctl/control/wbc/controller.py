@@ -9,14 +9,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from walkctl.constants import GRAVITY
 from walkctl.control.wbc import constraints as cons
 from walkctl.control.wbc import tasks
 from walkctl.control.wbc.assembly import Assembly
 from walkctl.control.wbc.layout import Layout
 from walkctl.control.wbc.qp import QPSettings, QPWorkspace
 from walkctl.robot.model import LEG_JOINT_NAMES, SIDES, RobotModel, RobotState
-
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
