@@ -20,7 +20,7 @@ def record_observations(experiment: str, seconds: float, *overrides: str) -> tup
     q0 = model.standing_configuration()
     world = World(world_spec(exp, model), model.joint_names)
     world.reset(q0[7:], base_xy=(float(q0[0]), float(q0[1])))
-    controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
+    controller = build_controller(model, exp.controller.to_params(), exp.world.friction, exp.world.timestep)
     observations = []
     for _ in range(int(round(seconds / exp.world.timestep))):
         obs = world.observe()
@@ -33,7 +33,7 @@ def record_observations(experiment: str, seconds: float, *overrides: str) -> tup
 def replay(observations: list, exp) -> dict[str, np.ndarray]:
     """Per-tick times [ms] of a fresh controller fed the recorded observations."""
     model = RobotModel()
-    controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
+    controller = build_controller(model, exp.controller.to_params(), exp.world.friction, exp.world.timestep)
     tick, mpc, wbc = [], [], []
     for obs in observations:
         t0 = time.perf_counter()

@@ -27,7 +27,7 @@ def main() -> None:
     q0 = model.standing_configuration()
     world = World(world_spec(exp, model), model.joint_names)
     world.reset(q0[7:], base_xy=(float(q0[0]), float(q0[1])))
-    controller = build_controller(model, exp.controller, exp.world.friction)
+    controller = build_controller(model, exp.controller.to_params(), exp.world.friction)
     step_ms, observe_ms = [], []
     for _ in range(args.steps):
         t0 = time.perf_counter()

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def captured_problems(experiment: str, seconds: float, *overrides: str) -> tuple[list, object]:
     """(state, request) of every tick of a replayed run."""
     observations, exp = record_observations(str(ROOT / "experiments" / experiment), seconds, *overrides)
-    controller = build_controller(RobotModel(), exp.controller, exp.world.friction, exp.world.timestep)
+    controller = build_controller(RobotModel(), exp.controller.to_params(), exp.world.friction, exp.world.timestep)
     problems = []
     solve = controller.wbc.solve
 

@@ -227,7 +227,7 @@ def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = Tru
     recorder = None
     try:
         world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
-        controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
+        controller = build_controller(model, exp.controller.to_params(), exp.world.friction, exp.world.timestep)
         sampler = None
         if recording is not None:
             from walkctl.record.rerun import RerunRecorder

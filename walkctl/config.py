@@ -7,17 +7,20 @@ what was expected and what was given.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import typing
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from functools import cache
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
 from walkctl import URDF_DIR, WalkctlError
+from walkctl.control import params as control_params
 
 
 class ConfigError(WalkctlError):
@@ -95,11 +98,107 @@ class WorldConfig(_Frozen):
         return value
 
 
-class StateFilterConfig(_Frozen):
-    """The controller's complementary filter on joint and IMU readings (0 and 0: off)."""
+# --- the controller's parameter groups, derived from the dataclasses of walkctl.control.params ---
 
-    position_tau: float = Field(default=0.05, ge=0.0, le=1.0, description="angle averaging [s]")
-    velocity_tau: float = Field(default=0.002, ge=0.0, le=0.1, description="rate low-pass [s]")
+
+def _merged(default: dict, given: dict) -> dict:
+    """``given`` over ``default``, nested mappings merged key by key."""
+    out = dict(default)
+    for key, value in given.items():
+        out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+class _ParamGroup(_Frozen):
+    """A group of controller parameters. A nested group given in part keeps the field's
+    default for the rest (``--set controller.gains.walk.torso.damping_ratio=2`` keeps that
+    PD's kp), not the nested class's own defaults."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _defaults_under_partial_groups(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        for name, info in cls.model_fields.items():
+            given = data.get(name)
+            if isinstance(given, dict) and isinstance(info.default, BaseModel):
+                data = {**data, name: _merged(info.default.model_dump(), given)}
+        return data
+
+
+@cache
+def _schema_of(cls: type) -> type[_Frozen]:
+    """The frozen, range-checked pydantic model of a parameter dataclass: one field per init
+    field, with its type, default, bounds and description (unit and meaning) taken from the
+    field's :func:`~walkctl.control.fields.param` metadata; nested dataclasses nest."""
+    hints = typing.get_type_hints(cls)
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        kind = hints[f.name]
+        meta = f.metadata
+        unit = meta.get("unit", "")
+        description = meta.get("doc", "") + (f" [{unit}]" if unit else "")
+        default = f.default if f.default is not dataclasses.MISSING else ...
+        if dataclasses.is_dataclass(kind):
+            kind = _schema_of(kind)
+            if default is not ...:
+                default = kind.model_validate(_init_values(default))
+        fields[f.name] = (kind, Field(default=default, description=description, **meta.get("bounds", {})))
+    model = create_model(cls.__name__ + "Config", __base__=_ParamGroup, **fields)
+    model.__doc__ = cls.__doc__
+    return model
+
+
+def _init_values(obj: Any) -> dict[str, Any]:
+    """A parameter dataclass as a plain tree of its init fields (derived fields left out)."""
+    return {
+        f.name: _init_values(getattr(obj, f.name))
+        if dataclasses.is_dataclass(getattr(obj, f.name))
+        else getattr(obj, f.name)
+        for f in dataclasses.fields(obj)
+        if f.init
+    }
+
+
+def _to_params(cls: type, model: BaseModel) -> Any:
+    """The parameter dataclass ``cls`` with the values of a validated ``model`` (same field names)."""
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        value = getattr(model, f.name)
+        values[f.name] = _to_params(hints[f.name], value) if dataclasses.is_dataclass(hints[f.name]) else value
+    return cls(**values)
+
+
+def parameter_rows(cls: type = control_params.ControllerParams, prefix: str = "controller") -> Iterator[tuple]:
+    """(dotted path, default, unit, meaning, bounds) of every leaf parameter in the groups of
+    ``cls`` (for the controller: ``state_filter``, ``gains``, ``mpc``, ``wbc``), in declaration
+    order. docs/experiment-file.md lists them (scripts/document_params.py writes the table)."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.init and dataclasses.is_dataclass(hints[f.name]):
+            yield from _leaf_rows(hints[f.name], f"{prefix}.{f.name}", f.default)
+
+
+def _leaf_rows(cls: type, prefix: str, default: Any) -> Iterator[tuple]:
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        path, value = f"{prefix}.{f.name}", getattr(default, f.name)
+        if dataclasses.is_dataclass(hints[f.name]):
+            yield from _leaf_rows(hints[f.name], path, value)
+        else:
+            yield path, value, f.metadata.get("unit", ""), f.metadata.get("doc", ""), f.metadata.get("bounds", {})
+
+
+StateFilterConfig = _schema_of(control_params.FilterConfig)
+GainsConfig = _schema_of(control_params.GainParams)
+MpcConfig = _schema_of(control_params.MpcParams)
 
 
 class ControllerConfig(_Frozen):
@@ -111,6 +210,13 @@ class ControllerConfig(_Frozen):
     position_feedback: bool = False
     mode: Literal["walk", "stand"] = "walk"
     state_filter: StateFilterConfig = StateFilterConfig()
+    gains: GainsConfig = GainsConfig()
+    mpc: MpcConfig = MpcConfig()
+
+    def to_params(self) -> control_params.ControllerParams:
+        """The plain frozen parameters the controllers are built from (``control/`` does not
+        see this schema)."""
+        return _to_params(control_params.ControllerParams, self)
 
 
 class PushConfig(_Frozen):

@@ -12,10 +12,11 @@ from typing import Any, Protocol
 import numpy as np
 
 from walkctl.config import Experiment
-from walkctl.control.controller import ControlOutput, upper_body_servo_gains
+from walkctl.control.types import ControlOutput
 from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
 from walkctl.robot.state import Observation
 from walkctl.sim.perturbations import DelayLine, Push, SensorNoise, delay_ticks
+from walkctl.sim.servo import upper_body_servo_gains
 from walkctl.sim.world import TerrainSpec, World, WorldSpec
 
 #: The spec's fall criteria.

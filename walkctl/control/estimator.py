@@ -18,10 +18,11 @@ reading through unchanged.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
+from walkctl.control.params import FilterConfig
 from walkctl.robot.rotations import (
     quat_conjugate_xyzw,
     quat_from_rotation_vector,
@@ -29,12 +30,6 @@ from walkctl.robot.rotations import (
     rotation_vector_from_quat,
 )
 from walkctl.robot.state import Observation
-
-
-@dataclass(frozen=True)
-class FilterConfig:
-    position_tau: float = 0.05  # [s] joint angles and IMU attitude
-    velocity_tau: float = 0.002  # [s] joint velocities and IMU rates
 
 
 class StateFilter:

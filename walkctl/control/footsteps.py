@@ -28,29 +28,8 @@ import osqp
 import scipy.sparse as sp
 
 from walkctl.control.lipm import time_constant, transition
+from walkctl.control.params import FootstepLimits, FootstepWeights
 from walkctl.control.wbc.qp import FastOSQP
-
-
-@dataclass(frozen=True)
-class FootstepLimits:
-    """Reach of one step relative to the previous footstep (sole centres) [m]."""
-
-    forward: float = 0.45
-    backward: float = 0.30
-    min_width: float = 0.15  # lateral gap between the feet: never crossing, no foot overlap
-    max_width: float = 0.50
-
-
-@dataclass(frozen=True)
-class FootstepWeights:
-    velocity: float = 1.0
-    placement: float = 0.1
-    end_velocity: float = 0.0
-    # (x, y) world axes: the CoM velocity at each planned touchdown, to the periodic gait's: it
-    # damps the limping gaits the average-velocity cost leaves (docs/controller.md, Limping;
-    # along x only the lateral walking push did better, the link-length error and delay worse).
-    # (0, 0): the paper's cost
-    boundary_velocity: tuple[float, float] = (0.3, 0.3)
 
 
 @dataclass

@@ -7,15 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-
-@dataclass(frozen=True)
-class PDGains:
-    kp: float  # [1/s^2]
-    kd: float  # [1/s]
-
-    @classmethod
-    def critical(cls, kp: float, damping_ratio: float = 1.0) -> PDGains:
-        return cls(kp, 2.0 * damping_ratio * float(np.sqrt(kp)))
+from walkctl.control.params import PDGains, SpeedGains
 
 
 def position_pd(
@@ -63,12 +55,8 @@ class SpeedRegulator:
     """
 
     v_ref: np.ndarray  # commanded average velocity [m/s]
-    kp: float = 0.3
-    kd: float = 0.05
-    ki: float = 0.5  # [1/s] integral of the velocity error: removes the steady bias a PD leaves
-    position_gain: float = 0.3  # [1/s]
+    gains: SpeedGains = SpeedGains()
     position_feedback: bool = False
-    limit: float = 0.3  # largest offset from v_ref [m/s]
 
     def __post_init__(self) -> None:
         self.v_ref = np.asarray(self.v_ref, float)
@@ -83,17 +71,18 @@ class SpeedRegulator:
     def update(
         self, time: float, position_com_xy: np.ndarray, measured_average_velocity: np.ndarray, step_period: float
     ) -> None:
+        g = self.gains
         error = self.v_ref - measured_average_velocity
         self._integral = np.clip(
-            self._integral + error * step_period, -self.limit / max(self.ki, 1e-9), self.limit / max(self.ki, 1e-9)
+            self._integral + error * step_period, -g.limit / max(g.ki, 1e-9), g.limit / max(g.ki, 1e-9)
         )
-        offset = self.kp * error + self.kd * (error - self._previous_error) / step_period + self.ki * self._integral
+        offset = g.kp * error + g.kd * (error - self._previous_error) / step_period + g.ki * self._integral
         self._previous_error = error
         if self.position_feedback and self._start is not None:
             t0, x0 = self._start
             target = x0 + self.v_ref * (time - t0)
-            offset = offset + self.position_gain * (target - position_com_xy)
-        self._offset = np.clip(offset, -self.limit, self.limit)
+            offset = offset + g.position_gain * (target - position_com_xy)
+        self._offset = np.clip(offset, -g.limit, g.limit)
 
     @property
     def command(self) -> np.ndarray:

@@ -9,21 +9,15 @@ from the dynamics model, not from high gains.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
-from walkctl.control.controller import ControlOutput
-from walkctl.control.regulators import PDGains, orientation_pd, position_pd, yaw_rotation
+from walkctl.control.params import StandGains
+from walkctl.control.regulators import orientation_pd, position_pd, yaw_rotation
+from walkctl.control.types import ControlOutput
 from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
 from walkctl.robot.model import SIDES, RobotModel, state_from_observation
 from walkctl.robot.state import Observation
-
-
-@dataclass(frozen=True)
-class StandGains:
-    com: PDGains = PDGains.critical(100.0)
-    torso: PDGains = PDGains.critical(40.0)
 
 
 class StandController:

@@ -22,7 +22,7 @@ model = RobotModel(urdf_path(exp.robot.model))
 q0 = model.standing_configuration()
 world = World(world_spec(exp, model), model.joint_names)
 world.reset(q0[7:], base_xy=(float(q0[0]), float(q0[1])))
-ctrl = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
+ctrl = build_controller(model, exp.controller.to_params(), exp.world.friction, exp.world.timestep)
 inner = getattr(ctrl, "inner", ctrl)
 corners = {link: world._sole_corners_in_foot(link) for link in FOOT_LINKS}
 side_link = {"left": "l_foot", "right": "r_foot"}
@@ -52,7 +52,7 @@ for _ in range(n):
         r["tz"] = float(step.arc.target_in_world[2])
         r["tx"] = float(step.arc.target_in_world[0])
         r["ty"] = float(step.arc.target_in_world[1])
-        r["nx"], r["ny"], r["nz"] = map(float, inner._ground_normal)
+        r["nx"], r["ny"], r["nz"] = map(float, inner.ground.normal)
     # true per-foot geometry
     for s in SIDES:
         link = side_link[s]

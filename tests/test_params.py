@@ -1,0 +1,85 @@
+"""Every controller parameter in the experiment file: the schema is derived from the plain
+dataclasses the controllers take, its defaults are theirs, and each one is reachable by
+``--set`` (and so by ``sweep --param``), range-checked and documented."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from walkctl.config import ConfigError, load_experiment, parameter_rows
+from walkctl.control.params import ControllerParams, PDGains
+
+ROOT = Path(__file__).resolve().parents[1]
+WALK = ROOT / "experiments" / "walk.yaml"
+
+
+def test_schema_defaults_are_the_dataclass_defaults() -> None:
+    params = load_experiment(WALK, ["controller.v_ref=[0.0,0.0]"]).controller.to_params()
+    assert params == ControllerParams()
+
+
+def test_every_parameter_is_settable_and_reaches_the_dataclasses() -> None:
+    rows = list(parameter_rows())
+    assert len(rows) > 40
+    for path, default, _unit, _doc, bounds in rows:
+        if isinstance(default, bool):
+            value = not default
+        elif isinstance(default, str):
+            value = "right" if default == "left" else "left"
+        elif isinstance(default, tuple):
+            value = [x + 0.05 for x in default]
+        else:
+            hi = bounds.get("le", bounds.get("lt", default + 1.0))
+            value = (default + hi) / 2 if hi > default else default / 2
+        params = load_experiment(WALK, [f"{path}={value!r}".replace("True", "true").replace("False", "false")])
+        node = params.controller.to_params()
+        for key in path.split(".")[1:]:
+            node = getattr(node, key)
+        expected = tuple(value) if isinstance(value, list) else value
+        assert node == pytest.approx(expected) if isinstance(expected, float) else node == expected, path
+
+
+def test_pd_gains_are_critically_damped_by_default() -> None:
+    params = load_experiment(WALK, ["controller.gains.walk.torso.kp=64"]).controller.to_params()
+    assert params.gains.walk.torso == PDGains(64.0)
+    assert params.gains.walk.torso.kd == 16.0
+    over = load_experiment(WALK, ["controller.gains.walk.torso={kp: 64, damping_ratio: 2}"]).controller.to_params()
+    assert over.gains.walk.torso.kd == 32.0
+
+
+@pytest.mark.parametrize(
+    ("assignment", "expected"),
+    [
+        ("controller.gains.walk.swing_hieght=0.1", "controller.gains.walk.swing_hieght: unknown field"),
+        ("controller.gains.walk.swing_height=-0.1", "controller.gains.walk.swing_height: Input should be greater"),
+        ("controller.mpc.limits.forward=abc", "controller.mpc.limits.forward: Input should be a valid number"),
+        ("controller.gains.gait.first_stance=middle", "controller.gains.gait.first_stance: Input should be 'left'"),
+        ("controller.gains.stand.com.kp=0", "controller.gains.stand.com.kp: Input should be greater than 0"),
+    ],
+)
+def test_bad_parameters_name_the_field(assignment: str, expected: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        load_experiment(WALK, [assignment])
+    assert expected in str(err.value)
+
+
+def test_docs_hold_the_parameter_table_of_the_code() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("document_params", ROOT / "scripts" / "document_params.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    text = (ROOT / "docs" / "experiment-file.md").read_text()
+    assert module.BEGIN in text and module.END in text
+    assert module.document(text) == text, "run: python scripts/document_params.py --write"
+    for path, *_ in parameter_rows():
+        assert f"`{path}`" in text
+
+
+def test_parameter_dataclasses_are_frozen() -> None:
+    params = ControllerParams()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        params.gains.walk.swing_height = 0.1  # type: ignore[misc]

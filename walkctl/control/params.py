@@ -1,0 +1,177 @@
+"""The controller's parameters: plain frozen dataclasses, one per concern.
+
+The defaults are the values every result in docs/results.md was measured with. Each field is
+declared with :func:`~walkctl.control.fields.param` (unit, range, meaning), from which
+``walkctl.config`` builds the experiment file's ``controller.gains`` and ``controller.mpc``
+groups; ``ControllerConfig.to_params`` turns a validated experiment into a
+:class:`ControllerParams`, the one object the controllers are built from. Nothing here imports
+the schema, a simulator or a solver.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from walkctl.control.fields import param
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """A PD regulator's gains: stiffness ``kp`` and damping ratio; ``kd = 2 zeta sqrt(kp)``."""
+
+    kp: float = param(dataclasses.MISSING, "1/s^2", "stiffness", gt=0.0, le=1e5)
+    damping_ratio: float = param(1.0, "", "damping ratio zeta (1: critical)", ge=0.0, le=10.0)
+    kd: float = dataclasses.field(init=False, repr=False)  # [1/s], derived
+
+    def __post_init__(self) -> None:
+        # math.sqrt and np.sqrt are both the correctly rounded square root
+        object.__setattr__(self, "kd", 2.0 * self.damping_ratio * math.sqrt(self.kp))
+
+    @classmethod
+    def critical(cls, kp: float, damping_ratio: float = 1.0) -> PDGains:
+        return cls(kp, damping_ratio)
+
+
+def _pd(kp: float) -> PDGains:
+    return PDGains(kp)
+
+
+@dataclass(frozen=True)
+class StandGains:
+    """``mode: stand``: the double-support balance regulators."""
+
+    com: PDGains = param(_pd(100.0), "", "CoM position PD (stiff: the CoM stays between the feet)")
+    torso: PDGains = param(_pd(40.0), "", "torso (floating base) orientation PD")
+
+
+@dataclass(frozen=True)
+class WalkGains:
+    """``mode: walk``: task gains, the swing, the ground tracking and the early touchdown."""
+
+    com_height: PDGains = param(_pd(30.0), "", "CoM height PD in single support")
+    com_double_support: PDGains = param(_pd(60.0), "", "CoM position PD while standing and shifting the weight")
+    torso: PDGains = param(_pd(20.0), "", "torso orientation PD (upright, along the heading)")
+    swing_position: PDGains = param(_pd(900.0), "", "swing-foot position PD at touchdown")
+    swing_position_liftoff_kp: float = param(
+        400.0, "1/s^2", "swing-foot position stiffness at lift-off (minimum-jerk blend to the touchdown kp)", gt=0.0
+    )
+    swing_orientation: PDGains = param(_pd(400.0), "", "swing-foot orientation PD")
+    swing_height: float = param(0.07, "m", "apex clearance of the swing arc", ge=0.0, le=0.3)
+    v_ref_rate: float = param(0.25, "m/s^2", "ramp of the commanded velocity from rest", gt=0.0, le=10.0)
+    freeze_before_touchdown: float = param(
+        0.1, "s", "P[1] stops moving this long before touchdown (P[2..N] still re-planned)", ge=0.0, le=1.0
+    )
+    landing_depth: float = param(0.005, "m", "the arc ends this far below the landing plane", ge=0.0, le=0.05)
+    early_contact: float = param(
+        0.002, "m", "a sole held this far above its arc late in the swing has landed (0: off)", ge=0.0, le=0.05
+    )
+    early_contact_speed: float = param(0.03, "m/s", "... and has stopped descending faster than this", ge=0.0, le=1.0)
+    early_contact_after: float = param(
+        0.6, "", "fraction of the swing after which an early touchdown is looked for", ge=0.0, le=1.0
+    )
+    follow_ground: bool = param(True, "", "land on the sensed ground plane (slopes); false: level at the stance sole")
+    ground_sample_time: float = param(
+        0.05, "s", "after touchdown, the stance sole gives the ground's tilt from then on", ge=0.0, le=1.0
+    )
+    ground_still_rate: float = param(0.3, "rad/s", "... while it turns slower than this", gt=0.0, le=10.0)
+    ground_tau: float = param(0.02, "s", "low-pass of the ground-tilt estimate", gt=0.0, le=1.0)
+    max_ground_tilt: float = param(0.15, "rad", "a larger stance-sole tilt is taken as this much", ge=0.0, le=0.5)
+    stand_contact_damping: float = param(
+        40.0,
+        "1/s",
+        "stance-foot velocity damping in the QP, standing and shifting (0: xdd = 0)",
+        ge=0.0,
+        le=1000.0,
+    )
+    own_footprint: bool = param(
+        True, "", "the swing foot lands on the plane of its own last footprint; false: the stance sole's plane"
+    )
+
+
+@dataclass(frozen=True)
+class GaitTiming:
+    """The state machine's start: stand still, shift the weight, then step (``control.gait``)."""
+
+    settle: float = param(0.5, "s", "double support before the weight shift", ge=0.0, le=60.0)
+    shift: float = param(1.0, "s", "weight shift onto the first stance foot", gt=0.0, le=10.0)
+    first_stance: Literal["left", "right"] = param("left", "", "the first stance foot")
+
+
+@dataclass(frozen=True)
+class SpeedGains:
+    """The average-velocity regulator above the MPC (Sec. III-B), updated once per step."""
+
+    kp: float = param(0.3, "", "proportional gain on the step's average-velocity error", ge=0.0, le=10.0)
+    kd: float = param(0.05, "s", "derivative gain", ge=0.0, le=10.0)
+    ki: float = param(0.5, "1/s", "integral gain (removes the bias a PD leaves)", ge=0.0, le=10.0)
+    position_gain: float = param(0.3, "1/s", "P gain on x(t) = x0 + v_ref t (position_feedback only)", ge=0.0, le=10.0)
+    limit: float = param(0.3, "m/s", "largest offset from v_ref", ge=0.0, le=2.0)
+
+
+@dataclass(frozen=True)
+class GainParams:
+    """``controller.gains``."""
+
+    stand: StandGains = param(StandGains(), "", "stand controller")
+    walk: WalkGains = param(WalkGains(), "", "walking controller")
+    gait: GaitTiming = param(GaitTiming(), "", "state-machine timings")
+    speed: SpeedGains = param(SpeedGains(), "", "average-velocity regulator")
+
+
+@dataclass(frozen=True)
+class FootstepLimits:
+    """Reach of one step relative to the previous footstep (sole centres)."""
+
+    forward: float = param(0.45, "m", "largest step forward", ge=0.0, le=2.0)
+    backward: float = param(0.30, "m", "largest step backward", ge=0.0, le=2.0)
+    min_width: float = param(0.15, "m", "smallest lateral gap between the feet (never crossing)", ge=0.0, le=1.0)
+    max_width: float = param(0.50, "m", "largest lateral gap between the feet", gt=0.0, le=2.0)
+
+
+@dataclass(frozen=True)
+class FootstepWeights:
+    """The footstep MPC's cost weights (module docstring of ``control.footsteps``)."""
+
+    velocity: float = param(1.0, "", "each step's average CoM velocity to v_ref", ge=0.0)
+    placement: float = param(0.1, "1/s^2", "footsteps to P_des (Eq. 11)", ge=0.0)
+    end_velocity: float = param(0.0, "", "CoM velocity at the horizon's end to v_ref", ge=0.0)
+    # the CoM velocity at each planned touchdown, to the periodic gait's: damps the limping gaits
+    # the average-velocity cost leaves (docs/controller.md, Limping); (0, 0) is the paper's cost
+    boundary_velocity: tuple[float, float] = param(
+        (0.3, 0.3), "", "touchdown CoM velocity to the periodic gait's, per world axis (x, y); 0: the paper"
+    )
+
+
+@dataclass(frozen=True)
+class MpcParams:
+    """``controller.mpc``."""
+
+    weights: FootstepWeights = param(FootstepWeights(), "", "cost weights")
+    limits: FootstepLimits = param(FootstepLimits(), "", "kinematic reach")
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """``controller.state_filter``: the complementary filter's time constants (0 and 0: off)."""
+
+    position_tau: float = param(0.05, "s", "averaging of joint angles and IMU attitude", ge=0.0, le=1.0)
+    velocity_tau: float = param(0.002, "s", "low-pass of joint velocities and IMU rates", ge=0.0, le=0.1)
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Everything a controller is built from (the experiment's ``controller`` section)."""
+
+    mode: Literal["walk", "stand"] = "walk"
+    v_ref: tuple[float, float] = (0.0, 0.0)  # [m/s] average velocity, world x and y
+    step_period: float = 0.5  # T [s]
+    horizon: int = 5  # N footsteps
+    foot_separation: float = 0.25  # d [m]
+    com_height: float = 1.05  # z0 [m]
+    position_feedback: bool = False
+    state_filter: FilterConfig = FilterConfig()
+    gains: GainParams = GainParams()
+    mpc: MpcParams = MpcParams()

@@ -1,0 +1,257 @@
+"""``controller.mode: walk``: the paper's high level (Sec. III) over the whole-body QP.
+
+Every tick the state machine (``control.gait``) gives the phase:
+
+- stand, then weight shift: both feet held, the CoM by a PD to the middle of the feet, then
+  along a minimum-jerk blend to the LIPM apex over the first stance foot;
+- single support: the footstep MPC re-plans P[1..N] from the measured CoM state, the swing
+  foot follows an arc to P[1] (``walking.swing``) on the sensed ground (``walking.ground``),
+  the CoM's horizontal acceleration is the LIPM's about the stance foot (Eq. 5) and its
+  height a PD; the torso is held upright along the heading.
+
+The whole-body QP turns these task accelerations into torques.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from walkctl.constants import GRAVITY
+from walkctl.control.footsteps import FootstepMPC
+from walkctl.control.gait import Gait, Mode, other
+from walkctl.control.lipm import acceleration as lipm_acceleration
+from walkctl.control.params import ControllerParams
+from walkctl.control.regulators import SpeedRegulator, orientation_pd, position_pd, yaw_rotation
+from walkctl.control.swing import SwingArc, minimum_jerk
+from walkctl.control.types import ControlOutput
+from walkctl.control.walking.ground import Footprint, GroundEstimator, plane_heights
+from walkctl.control.walking.swing import SwingFootControl, landing_rotation
+from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
+from walkctl.robot.model import SIDES, RobotModel, RobotState, state_from_observation
+from walkctl.robot.state import Observation
+
+
+@dataclass
+class _Step:
+    """One single-support step: its stance, the swing arc and what the swing lands relative to."""
+
+    index: int
+    stance: str
+    stance_sole_in_world: np.ndarray
+    arc: SwingArc
+    rotation_swing_at_liftoff: np.ndarray  # (3, 3) sole to world
+    # (centre, unit normal) in world: where the swing foot's sole last stood settled
+    swing_footprint: tuple[np.ndarray, np.ndarray]
+    com_at_start: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    start_time: float = 0.0
+    landed_early: bool = False
+    # the stance sole's settled poses during this step: the stance foot's footprint for its
+    # next swing
+    stance_footprint: Footprint = field(default_factory=Footprint)
+
+
+class WalkController:
+    def __init__(self, model: RobotModel, wbc: WholeBodyController, params: ControllerParams, timestep: float) -> None:
+        self.model, self.wbc, self.params, self.dt = model, wbc, params, timestep
+        self.gains = params.gains.walk
+        timing = params.gains.gait
+        self.gait = Gait(params.step_period, timing.settle, timing.shift, timing.first_stance)
+        self.mpc = FootstepMPC(
+            params.horizon,
+            params.step_period,
+            params.com_height,
+            params.foot_separation,
+            params.mpc.limits,
+            params.mpc.weights,
+        )
+        self.speed = SpeedRegulator(
+            np.array(params.v_ref), params.gains.speed, position_feedback=params.position_feedback
+        )
+        self.ground = GroundEstimator(self.gains, timestep)
+        self.swing = SwingFootControl(self.gains)
+        self.ticks = 0
+        self._step: _Step | None = None
+        self._stand_com: np.ndarray | None = None
+        self._heading = np.eye(3)
+        self._plan = None
+        self._ground_z = 0.0
+        self._v_command = np.zeros(2)
+
+    # --- helpers ------------------------------------------------------------------------------
+
+    def _sole(self, state: RobotState, side: str) -> np.ndarray:
+        return state.transform_sole_to_world[side].translation.copy()
+
+    def _upright_torso(self, state: RobotState) -> np.ndarray:
+        return orientation_pd(
+            self.gains.torso, state.rotation_base_to_world, state.angular_velocity_base_in_world, self._heading
+        )
+
+    # --- stand and weight shift -----------------------------------------------------------------
+
+    def _double_support(self, state: RobotState, com_target_xy: np.ndarray) -> WbcRequest:
+        target = np.array([*com_target_xy, self._ground_z + self.params.com_height])
+        com = position_pd(
+            self.gains.com_double_support, state.position_com_in_world, state.velocity_com_in_world, target
+        )
+        return WbcRequest(
+            dict.fromkeys(SIDES, True),
+            com,
+            self._upright_torso(state),
+            contact_damping=self.gains.stand_contact_damping,
+        )
+
+    def _apex_target(self, state: RobotState) -> np.ndarray:
+        """Where the CoM is at rest mid-step in the periodic gait of width d: (d/2)/cosh(T/2tau)
+        inside the stance foot (Eq. 6 with a symmetric orbit)."""
+        first = self._sole(state, self.gait.first_stance)[:2]
+        inward = 1.0 if self.gait.first_stance == "right" else -1.0
+        tau = np.sqrt(self.params.com_height / GRAVITY)
+        apex = self.params.foot_separation / 2 / np.cosh(self.params.step_period / (2 * tau))
+        return np.array([self._stand_com[0], first[1] + inward * apex])
+
+    def _standing(self, state: RobotState, mode: Mode, time_in_mode: float) -> WbcRequest:
+        if self._stand_com is None:
+            soles = [self._sole(state, s) for s in SIDES]
+            self._stand_com = (soles[0][:2] + soles[1][:2]) / 2
+            self._ground_z = float((soles[0][2] + soles[1][2]) / 2)
+            self._heading = yaw_rotation(state.rotation_base_to_world)
+        target = self._stand_com
+        if mode is Mode.SHIFT:  # to the LIPM apex over the first stance foot
+            s = min(time_in_mode / self.gait.shift, 1.0)
+            blend = minimum_jerk(s)
+            target = self._stand_com + (self._apex_target(state) - self._stand_com) * blend
+        return self._double_support(state, target)
+
+    # --- single support -------------------------------------------------------------------------
+
+    def _begin_step(self, state: RobotState, index: int, stance: str, now: float) -> _Step:
+        swing = other(stance)
+        stance_sole = self._sole(state, stance)
+        self._ground_z = float(stance_sole[2])
+        start = self._sole(state, swing)
+        target = start.copy()
+        duration = self.gait.step_duration(index)
+        arc = SwingArc(start, target, duration, self.gains.swing_height)
+        rotation = state.transform_sole_to_world[swing].rotation.copy()
+        # this swing foot was the last stance foot: its footprint is the mean pose of its sole
+        # while it stood still, not its pose at lift-off, when it is already tipping over its
+        # toe or an edge; the first step (or a sole never still): its lift-off pose and the
+        # ground estimate
+        settled = self._step.stance_footprint.mean() if self._step is not None else None
+        footprint = settled if settled is not None else (start.copy(), self.ground.normal.copy())
+        return _Step(index, stance, stance_sole, arc, rotation, footprint, state.position_com_in_world[:2].copy(), now)
+
+    def _next_step(self, state: RobotState, index: int, stance: str, now: float):
+        """At a step switch: the touchdown of the foot that swung (and the speed regulator's
+        update from the step's average velocity), then the new step."""
+        touchdown = None
+        if self._step is not None:  # the swing foot lands now: a touchdown
+            landed = other(self._step.stance)
+            touchdown = (landed, self._sole(state, landed))
+            elapsed = now - self._step.start_time
+            measured = (state.position_com_in_world[:2] - self._step.com_at_start) / max(elapsed, 1e-6)
+            self.speed.update(now, state.position_com_in_world[:2], measured, self.params.step_period)
+        else:
+            self.speed.reset(now, state.position_com_in_world[:2])
+        self._step = self._begin_step(state, index, stance, now)
+        return touchdown
+
+    def _plan_footsteps(self, state: RobotState, step: _Step, now: float, remaining: float) -> tuple[np.ndarray, float]:
+        """Re-plan P[1..N] (Eq. 10-11), aim the swing arc at P[1] on its landing plane; return
+        the plan with heights, (N, 3) in world, and the MPC's time [ms]."""
+        g = self.gains
+        t_mpc = time.perf_counter()
+        ramp = min(
+            1.0,
+            g.v_ref_rate * (now - self.gait.walk_start) / max(float(np.max(np.abs(self.params.v_ref))), 1e-6),
+        )
+        self._v_command = self.speed.command * ramp
+        # near touchdown the swing foot cannot follow a moving target: pin P[1] and keep
+        # re-planning the steps after it
+        frozen = step.arc.target_in_world[:2] if remaining < g.freeze_before_touchdown else None
+        plan = self.mpc.plan(
+            state.position_com_in_world[:2],
+            state.velocity_com_in_world[:2],
+            step.stance_sole_in_world[:2],
+            remaining,
+            step.stance == "left",
+            self._v_command,
+            fixed_next=frozen,
+        )
+        mpc_ms = (time.perf_counter() - t_mpc) * 1e3
+        self._plan = plan
+        heights = plane_heights(*self.ground.stance_plane(state, step.stance), plan.footsteps)
+        heights[0] = plane_heights(
+            *self.ground.landing_plane(state, step.stance, step.swing_footprint), plan.footsteps[0]
+        )
+        step.arc.target_in_world[:2] = plan.footsteps[0]
+        step.arc.target_in_world[2] = heights[0] - g.landing_depth
+        return np.column_stack([plan.footsteps, heights]), mpc_ms
+
+    def _single_support(self, state: RobotState, step: _Step, time_in_step: float) -> WbcRequest:
+        g, p = self.gains, self.params
+        swing = other(step.stance)
+        # Eq. 5 about the stance foot in the plane; the height by PD to z0 above the stance sole
+        com_xy = lipm_acceleration(state.position_com_in_world[:2], step.stance_sole_in_world[:2], p.com_height)
+        z_target = step.stance_sole_in_world[2] + p.com_height
+        com_z = position_pd(
+            g.com_height, state.position_com_in_world[2:], state.velocity_com_in_world[2:], np.array([z_target])
+        )
+        com = np.array([com_xy[0], com_xy[1], com_z[0]])
+        reference = step.arc.reference(time_in_step)
+        if not step.landed_early and self.swing.has_landed(state, swing, step.arc, time_in_step, reference[0][2]):
+            step.landed_early = True  # a contact from now to the scheduled switch
+        if step.landed_early:
+            return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
+        _, normal = self.ground.landing_plane(state, step.stance, step.swing_footprint)
+        swing_acc = self.swing.acceleration(
+            state,
+            swing,
+            step.arc,
+            time_in_step,
+            reference,
+            step.rotation_swing_at_liftoff,
+            landing_rotation(self._heading, normal),
+        )
+        return WbcRequest({step.stance: True, swing: False}, com, self._upright_torso(state), {swing: swing_acc})
+
+    # --- the tick -------------------------------------------------------------------------------
+
+    def compute(self, obs: Observation) -> ControlOutput:
+        start = time.perf_counter()
+        now = self.ticks * self.dt
+        self.ticks += 1
+        q, v = state_from_observation(obs)
+        state = self.model.update(q, v)
+        phase = self.gait.phase(now)
+        touchdown = None
+        mpc_ms = 0.0
+        planned = None
+        if phase.mode is not Mode.WALK:
+            request = self._standing(state, phase.mode, phase.time_in_mode)
+        else:
+            if self._step is None or self._step.index != phase.step:
+                touchdown = self._next_step(state, phase.step, phase.stance, now)
+            step = self._step
+            if phase.time_in_mode >= self.gains.ground_sample_time:
+                sampled = self.ground.sample(state, step.stance)
+                if sampled is not None:
+                    step.stance_footprint.add(state.transform_sole_to_world[step.stance].translation, sampled)
+            planned, mpc_ms = self._plan_footsteps(state, step, now, phase.remaining)
+            request = self._single_support(state, step, phase.time_in_mode)
+        result = self.wbc.solve(state, request)
+        total_ms = (time.perf_counter() - start) * 1e3
+        return ControlOutput(
+            torques=result.torques,
+            mpc_ms=mpc_ms,
+            wbc_ms=total_ms - mpc_ms,
+            qp_failed=not result.solved,
+            v_ref=self._v_command.copy(),
+            planned_footsteps_in_world=planned,
+            swing_arc=self._step.arc if self._step is not None else None,
+            touchdown=touchdown,
+        )
