@@ -17,7 +17,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from walkctl import URDF_DIR, WalkctlError
+from walkctl import WalkctlError, resources
 
 
 class ConfigError(WalkctlError):
@@ -30,12 +30,12 @@ class _Frozen(BaseModel):
 
 @cache
 def _urdf_links(model: str) -> frozenset[str]:
-    path = URDF_DIR / f"{model}.urdf"
+    path = resources.urdf_path(model)
     return frozenset(lk.get("name") for lk in ET.parse(path).getroot().findall("link"))
 
 
 def available_models() -> list[str]:
-    return sorted(p.stem for p in URDF_DIR.glob("*.urdf"))
+    return resources.available_models()
 
 
 class RobotConfig(_Frozen):
@@ -241,10 +241,15 @@ def set_path(tree: dict, path: str, value: Any, origin: str = "") -> None:
 
 
 def read_tree(path: str | Path) -> dict:
-    """The raw (unvalidated) experiment tree of a YAML file, ``name`` defaulting to its stem."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such experiment file")
+    """The raw (unvalidated) experiment tree of a YAML file, ``name`` defaulting to its stem.
+    ``path`` that is not a file names a bundled experiment (``push``, ``experiments/push.yaml``)."""
+    found = resources.resolve_experiment(path)
+    if found is None:
+        raise ConfigError(
+            f"{path}: no such experiment file, nor a bundled experiment of that name "
+            f"(bundled: {', '.join(resources.bundled_experiments())})"
+        )
+    path = found
     try:
         tree = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -263,6 +268,8 @@ def read_tree(path: str | Path) -> dict:
 
 
 def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experiment:
+    """Read, override (``--set`` assignments) and validate an experiment: a YAML file, or the
+    name of a bundled one (``push``, ``walk``, ...) when no such file exists."""
     tree = read_tree(path)
     for assignment in overrides:
         apply_override(tree, assignment)

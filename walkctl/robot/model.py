@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from walkctl import URDF_DIR, WalkctlError
+from walkctl import WalkctlError, resources
 from walkctl.robot.state import Observation
 
 SIDES = ("left", "right")
@@ -31,12 +31,8 @@ _LOCAL = pin.ReferenceFrame.LOCAL
 
 
 def urdf_path(model_name: str = "atlas_v3") -> Path:
-    path = URDF_DIR / f"{model_name}.urdf"
-    if not path.is_file():
-        raise WalkctlError(
-            f"robot.model: no URDF {path} (expected one of {sorted(p.stem for p in URDF_DIR.glob('*.urdf'))})"
-        )
-    return path
+    """The URDF of a robot model (shipped with the package: walkctl/resources.py)."""
+    return resources.urdf_path(model_name)
 
 
 def nominal_joint_positions(knee_rad: float = 0.5) -> dict[str, float]:

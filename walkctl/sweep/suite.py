@@ -20,6 +20,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from walkctl.config import ConfigError, Experiment, parse_override, read_tree, set_path, validate_tree
+from walkctl.resources import resolve_experiment
 
 
 class _Strict(BaseModel):
@@ -175,6 +176,16 @@ def is_suite_file(path: Path) -> bool:
     return isinstance(tree, dict) and "rows" in tree
 
 
+def _base_experiment(name: str, suite_path: Path) -> Path:
+    """A suite's ``experiment:``: relative to the suite file's folder, else to the working
+    folder, else a bundled experiment (``experiments/stepping.yaml`` or ``stepping``, so a
+    suite runs from any folder); read_tree reports one that is none of these."""
+    base = Path(name)
+    if not base.is_absolute() and (suite_path.parent / base).is_file():
+        return suite_path.parent / base
+    return resolve_experiment(base) or base
+
+
 def load_suite(path: Path) -> Sweep:
     try:
         tree = yaml.safe_load(path.read_text())
@@ -198,9 +209,7 @@ def load_suite(path: Path) -> Sweep:
     rows = []
     for i, row in enumerate(suite.rows):
         where = f"{path}: rows.{i} ({row.name})"
-        base = Path(row.experiment or suite.experiment)  # type: ignore[arg-type]
-        if not base.is_absolute() and not base.is_file() and (path.parent / base).is_file():
-            base = path.parent / base
+        base = _base_experiment(row.experiment or suite.experiment, path)  # type: ignore[arg-type]
         rows.append(
             _resolve_row(
                 row.name,
@@ -237,6 +246,6 @@ def single_sweep(
         raise ConfigError(f"--seeds must be at least 1 (given: {seeds})")
     sets = dict(parse_override(assignment) for assignment in overrides)
     tol = tolerance if tolerance is not None else (high - low) / 32
-    name = read_tree(experiment)["name"] if experiment.is_file() else experiment.stem
+    name = read_tree(experiment)["name"] if resolve_experiment(experiment) else experiment.stem
     row = _resolve_row(param, experiment, sets, param, low, high, tol, seeds, None, "--param")
     return Sweep(f"{name}-{param}", (row,))
