@@ -9,24 +9,25 @@ import numpy as np
 
 from walkctl.config import load_experiment
 from walkctl.control.controller import build_controller
-from walkctl.experiment import world_spec
 from walkctl.robot.model import RobotModel
-from walkctl.sim.world import World
+from walkctl.session import Session
 
 
 def record_observations(experiment: str, seconds: float, *overrides: str) -> tuple[list, object]:
+    """The observations the controller is handed in ``seconds`` of a closed-loop run."""
     exp = load_experiment(experiment, [*overrides, f"duration={seconds}"])
-    model = RobotModel()
-    q0 = model.standing_configuration()
-    world = World(world_spec(exp, model), model.joint_names)
-    world.reset(q0[7:], base_xy=(float(q0[0]), float(q0[1])))
-    controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
     observations = []
-    for _ in range(int(round(seconds / exp.world.timestep))):
-        obs = world.observe()
-        observations.append(obs)
-        world.step(controller.compute(obs).torques)
-    world.close()
+
+    class Recording:
+        def __init__(self, inner) -> None:
+            self.compute_inner = inner.compute
+
+        def compute(self, obs):
+            observations.append(obs)
+            return self.compute_inner(obs)
+
+    with Session(exp, wrap_controller=Recording) as session:
+        session.run()
     return observations, exp
 
 

@@ -24,8 +24,7 @@ sys.path.insert(0, str(ROOT))  # this tree's walkctl, even where another is inst
 
 from _replay import record_observations, replay, stats  # noqa: E402
 
-from walkctl.cli import run_experiment  # noqa: E402
-from walkctl.config import load_experiment  # noqa: E402
+from walkctl import load_experiment, run_experiment  # noqa: E402
 
 
 def main() -> None:

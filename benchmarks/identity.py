@@ -4,7 +4,7 @@ bitwise unchanged.
     python benchmarks/identity.py OUT.json [--seconds 6] [--only walk stand ...]
     python benchmarks/identity.py --compare A.json B.json
 
-For each scenario it runs ``cli.run_experiment`` as ``walkctl run`` does, with the controller's
+For each scenario it runs a ``walkctl.session.Session`` as ``walkctl run`` does, with the controller's
 commanded torques of every tick hashed (SHA-256 of their bytes, in tick order) and, with
 recording on, every TickSample the recorder receives (all fields but the wall-clock timings).
 The summary is kept without its wall-clock fields. Two fingerprints are equal only if every
@@ -67,13 +67,10 @@ def _update_array(h, value) -> None:
 
 def run(name: str, seconds: float) -> dict:
     import walkctl
-    import walkctl.cli as cli
-    import walkctl.control.controller as controller_module
     from walkctl.config import load_experiment
+    from walkctl.session import Session
 
     hasher = _Hasher()
-    original_build = controller_module.build_controller
-    original_sampler = cli._Sampler
 
     class HashingController:
         def __init__(self, inner) -> None:
@@ -85,37 +82,30 @@ def run(name: str, seconds: float) -> dict:
             hasher.ticks += 1
             return out
 
-    def build(*args, **kwargs):
-        return HashingController(original_build(*args, **kwargs))
-
-    class HashingSampler(original_sampler):
-        def __call__(self, *args, **kwargs):
-            sample = super().__call__(*args, **kwargs)
-            h = hasher.samples
-            h.update(repr(sample.time).encode())
-            for field in (
-                "link_positions_in_world",
-                "link_quaternions_xyzw_in_world",
-                "com_position_in_world",
-                "com_velocity_in_world",
-                "v_ref",
-                "leg_torques",
-                "planned_footsteps_in_world",
-                "swing_arc_in_world",
-                "push",
-            ):
-                _update_array(h, getattr(sample, field))
-            hasher.n_samples += 1
-            return sample
+    def hash_sample(sample) -> None:
+        h = hasher.samples
+        h.update(repr(sample.time).encode())
+        for field in (
+            "link_positions_in_world",
+            "link_quaternions_xyzw_in_world",
+            "com_position_in_world",
+            "com_velocity_in_world",
+            "v_ref",
+            "leg_torques",
+            "planned_footsteps_in_world",
+            "swing_arc_in_world",
+            "push",
+        ):
+            _update_array(h, getattr(sample, field))
+        hasher.n_samples += 1
 
     experiment, overrides = SCENARIOS[name]
     exp = load_experiment(ROOT / "experiments" / experiment, [*overrides, f"duration={seconds}"])
     recording = Path(tempfile.mkdtemp()) / "identity.rrd" if name == "walk_recorded" else None
-    controller_module.build_controller, cli._Sampler = build, HashingSampler
-    try:
-        summary = cli.run_experiment(exp, recording=recording)
-    finally:
-        controller_module.build_controller, cli._Sampler = original_build, original_sampler
+    # walkctl run's construction path, with the two hooks that see every tick's torques and samples
+    with Session(exp, recording=recording, wrap_controller=HashingController, on_sample=hash_sample) as session:
+        session.run()
+        summary = session.summary()
     return {
         "walkctl": str(Path(walkctl.__file__).parent),
         "ticks": hasher.ticks,

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from walkctl.cli import run_experiment
-from walkctl.config import load_experiment
+from walkctl import load_experiment, run_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -110,12 +109,11 @@ def test_the_experiment_chooses_the_robot_model(tmp_path: Path, monkeypatch) -> 
     """robot.model selects the URDF that the simulator and the controller load."""
     import shutil
 
-    import walkctl.config as config_module
+    import walkctl.resources as resources
     import walkctl.robot.model as model_module
 
     shutil.copy(ROOT / "urdf" / "atlas_v3.urdf", tmp_path / "atlas_copy.urdf")
-    monkeypatch.setattr(config_module, "URDF_DIR", tmp_path)
-    monkeypatch.setattr(model_module, "URDF_DIR", tmp_path)
+    monkeypatch.setattr(resources, "urdf_dir", lambda: tmp_path)
     loaded = []
     original = model_module.RobotModel.__init__
 

@@ -1,7 +1,5 @@
-"""The walkctl command line: run, sweep, validate.
-
-This is the one place that builds and wires config -> world -> controller -> recorder.
-"""
+"""The walkctl command line: run, sweep, validate, list. It parses arguments, calls the
+library (walkctl.session builds and runs an experiment, walkctl.sweep sweeps) and prints."""
 
 from __future__ import annotations
 
@@ -10,10 +8,9 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
-from walkctl import WalkctlError
+from walkctl import WalkctlError, resources
 from walkctl.config import ConfigError, Experiment, experiment_to_yaml, load_experiment
 
 app = typer.Typer(
@@ -44,7 +41,7 @@ def _load(path: Path, overrides: list[str] | None, duration: float | None = None
 
 @app.command()
 def validate(
-    experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file, or a bundled experiment's name")],
     set_: Annotated[list[str] | None, typer.Option("--set", help="override PATH=VALUE")] = None,
 ) -> None:
     """Parse and check an experiment file; print the resolved experiment."""
@@ -54,7 +51,7 @@ def validate(
 
 @app.command()
 def run(
-    experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file, or a bundled experiment's name")],
     set_: Annotated[list[str] | None, typer.Option("--set", help="override one field: PATH=VALUE (YAML value)")] = None,
     duration: Annotated[float | None, typer.Option(help="simulated seconds (overrides the file)")] = None,
     output: Annotated[Path | None, typer.Option(help="recording file (.rrd)")] = None,
@@ -68,6 +65,8 @@ def run(
     recording = None if no_recording else (output or exp.recording_path)
     if recording is not None and recording.suffix != ".rrd":
         _fail(f"--output: expected a .rrd file, got {recording}")
+    from walkctl.session import run_experiment
+
     try:
         result = run_experiment(exp, recording=recording, quiet=quiet, gui=gui)
     except WalkctlError as err:
@@ -82,9 +81,20 @@ def run(
     raise typer.Exit(EXIT_FELL if result["fell"] else EXIT_OK)
 
 
+@app.command("list")
+def list_() -> None:
+    """The bundled experiments (usable by name: walkctl run NAME), each with its header's first line."""
+    names = resources.bundled_experiments()
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        typer.echo(f"{name:{width}s}  {resources.header_line(resources.bundled_experiment(name))}".rstrip())
+
+
 @app.command()
 def sweep(
-    target: Annotated[Path, typer.Argument(help="experiment YAML (with --param) or sweep suite YAML (with rows:)")],
+    target: Annotated[
+        Path, typer.Argument(help="experiment YAML (with --param) or sweep suite YAML (with rows:), or a bundled name")
+    ],
     param: Annotated[str | None, typer.Option(help="dotted path of the swept field")] = None,
     low: Annotated[float | None, typer.Option(help="low end of the range")] = None,
     high: Annotated[float | None, typer.Option(help="high end of the range")] = None,
@@ -105,6 +115,7 @@ def sweep(
 
     if jobs < 1:
         _fail(f"--jobs must be at least 1 (given: {jobs})")
+    target = resources.resolve_experiment(target) or target  # a file, else a bundled name
     try:
         if target.is_file() and is_suite_file(target):
             given = [n for n, v in (("--param", param), ("--low", low), ("--high", high), ("--tolerance", tolerance))
@@ -212,128 +223,6 @@ class _SweepPrinter:
         if self.progress is not None:
             self.progress.stop()
             self.progress = None
-
-
-def run_experiment(exp: Experiment, *, recording: Path | None, quiet: bool = True, gui: bool = False) -> dict:
-    """Build world, controller and recorder for ``exp``, run it, return the summary dict."""
-    from walkctl.control.controller import build_controller
-    from walkctl.experiment import ClosedLoop, world_spec
-    from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel, urdf_path
-    from walkctl.sim.world import World
-
-    model = RobotModel(urdf_path(exp.robot.model))
-    nominal_q = model.standing_configuration()
-    world = World(world_spec(exp, model, gui=gui), model.joint_names)
-    recorder = None
-    try:
-        world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
-        controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
-        sampler = None
-        if recording is not None:
-            from walkctl.record.rerun import RerunRecorder
-            from walkctl.record.urdf_shapes import load_link_shapes
-
-            recording.parent.mkdir(parents=True, exist_ok=True)
-            recorder = RerunRecorder(
-                recording,
-                link_names=world.link_names,
-                link_shapes=load_link_shapes(model.urdf_path),
-                leg_joint_names=list(LEG_JOINT_NAMES),
-                experiment_name=exp.name,
-                flush_every=1000,
-                write_footer=False,
-            )
-            if world.height_grid is not None:
-                recorder.log_terrain(*world.height_grid.mesh())
-            else:
-                s = 50.0
-                recorder.log_terrain(
-                    np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float), np.array([[0, 1, 2], [0, 2, 3]])
-                )
-            sampler = _Sampler(model)
-
-        loop = ClosedLoop(exp, model, world, controller, recorder, sampler)
-        progress = None if quiet else _progress_bar(exp.duration)
-        try:
-            result = loop.run(exp.duration, progress.update if progress else None)
-        finally:
-            if progress is not None:
-                progress.close()
-    finally:
-        if recorder is not None:
-            recorder.close()
-        world.close()
-    out = result.as_dict()
-    out["recording"] = str(recording) if recording is not None else None
-    return out
-
-
-class _Sampler:
-    """Turns the loop's state into the recorder's TickSample (link poses every 10th tick, the
-    swing arc every 50th)."""
-
-    def __init__(self, model) -> None:
-        import pinocchio
-
-        from walkctl.record.sample import TickSample
-        from walkctl.robot.model import state_from_observation
-
-        self.model = model
-        self.count = 0
-        self._poses = None
-        self._arc = None
-        # imported here, not at the top, to keep `walkctl --help` fast
-        self._pin, self._state_from_observation, self._sample = pinocchio, state_from_observation, TickSample
-
-    def __call__(self, world, obs, out, leg_index):
-        if self._poses is None or self.count % 10 == 0:
-            self._poses = world.link_poses()
-        if self.count % 50 == 0:  # the swing arc at 20 Hz: it moves slowly, its points cost
-            self._arc = out.swing_arc.points() if out.swing_arc is not None else None
-        self.count += 1
-        q, v = self._state_from_observation(obs)
-        self._pin.centerOfMass(self.model.model, self.model.data, q, v)
-        pushes = world.push_arrows()
-        return self._sample(
-            time=world.time,
-            link_positions_in_world=self._poses[0],
-            link_quaternions_xyzw_in_world=self._poses[1],
-            com_position_in_world=self.model.data.com[0].copy(),
-            com_velocity_in_world=self.model.data.vcom[0].copy(),
-            v_ref=out.v_ref,
-            leg_torques=out.torques[leg_index],
-            mpc_ms=out.mpc_ms,
-            wbc_ms=out.wbc_ms,
-            planned_footsteps_in_world=out.planned_footsteps_in_world,
-            swing_arc_in_world=self._arc,
-            push=pushes[0] if pushes else None,
-        )
-
-
-class _progress_bar:  # noqa: N801 - used like a function
-    """A Rich progress bar on stderr: simulated time and real-time factor."""
-
-    def __init__(self, total: float) -> None:
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        self.progress = Progress(
-            TextColumn("[bold]sim"),
-            BarColumn(),
-            TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
-            TextColumn("RTF {task.fields[rtf]:.2f}"),
-            TimeElapsedColumn(),
-            console=Console(stderr=True),
-            transient=True,
-        )
-        self.task = self.progress.add_task("sim", total=total, rtf=0.0)
-        self.progress.start()
-
-    def update(self, sim_time: float, wall: float) -> None:
-        self.progress.update(self.task, completed=sim_time, rtf=sim_time / wall if wall > 0 else 0.0)
-
-    def close(self) -> None:
-        self.progress.stop()
 
 
 def main() -> None:  # pragma: no cover

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -156,16 +156,56 @@ class ClosedLoop:
         self._torque_ratio = np.empty(len(model.effort_limit))  # |tau| / limit, per tick
         self.leg_index = np.array([model.joint_names.index(n) for n in LEG_JOINT_NAMES])
 
-    def run(self, duration: float, progress: Callable[[float, float], None] | None = None) -> Summary:
+    def start(self, duration: float) -> None:
+        """Prepare the loop state for a run of ``duration`` (the summary's velocity is over its
+        last half); then :meth:`step` advances it."""
         exp, world = self.exp, self.world
-        n_ticks = int(round(duration / world.dt))
-        summary = Summary(experiment=exp.name)
-        tick, mpc, wbc = TimingStats(), TimingStats(), TimingStats()
-        max_ratio = 0.0
-        start_xy = world.observe().position_base_in_world[:2].copy()
-        half_tick = n_ticks // 2
-        half_xy, half_time = start_xy.copy(), 0.0
-        pushes_seen: set[int] = set()
+        self.n_ticks = int(round(duration / world.dt))
+        self._summary = Summary(experiment=exp.name)
+        self._tick, self._mpc, self._wbc = TimingStats(), TimingStats(), TimingStats()
+        self._max_ratio = 0.0
+        self._start_xy = world.observe().position_base_in_world[:2].copy()
+        self._half_tick = self.n_ticks // 2
+        self._half_xy, self._half_time = self._start_xy.copy(), 0.0
+        self._pushes_seen: set[int] = set()
+        self._k = 0  # ticks done
+        self._wall = 0.0  # wall-clock seconds spent in step()
+        self._obs_true = world.observe()
+
+    @property
+    def wall(self) -> float:
+        """Wall-clock seconds spent in :meth:`step`."""
+        return self._wall
+
+    @property
+    def ticks(self) -> int:
+        """Ticks run since :meth:`start`."""
+        return self._k
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s] of the current (true) state."""
+        return self._obs_true.time
+
+    @property
+    def fell(self) -> bool:
+        return self._summary.fell
+
+    @property
+    def observation(self) -> Observation:
+        """The current true state (before noise and delay)."""
+        return self._obs_true
+
+    def step(self, n: int, progress: Callable[[float, float], None] | None = None) -> int:
+        """Run up to ``n`` ticks; stop after a tick that ends in a fall (and do nothing once
+        fallen). Returns the number of ticks run. ``progress(sim_time, wall)`` every 100 ticks."""
+        if self._summary.fell or n <= 0:
+            return 0
+        exp, world, summary = self.exp, self.world, self._summary
+        half_tick, half_xy, half_time = self._half_tick, self._half_xy, self._half_time
+        pushes_seen = self._pushes_seen
+        tick, mpc, wbc = self._tick, self._mpc, self._wbc
+        max_ratio = self._max_ratio
         # loop invariants, looked up once (a tick is ~1 ms: attribute lookups show)
         recorder, sample = self.recorder, self.recorder_sample
         pushes = exp.perturbations.pushes if recorder is not None else ()
@@ -173,60 +213,80 @@ class ClosedLoop:
         noisy = self.noise.apply if self.noise.enabled else None
         compute, clock = self.controller.compute, time.perf_counter
         effort_limit, ratio_buffer = self.effort_limit, self._torque_ratio
-        wall_start = clock()
-        obs_true = world.observe()
-        for k in range(n_ticks):
-            if k == half_tick:
-                half_xy, half_time = obs_true.position_base_in_world[:2].copy(), obs_true.time
-            seen = obs_true if noisy is None else noisy(obs_true)
-            if sensed is not None:
-                seen = sensed(seen)
-            t0 = clock()
-            out = compute(seen)
-            tick.add((clock() - t0) * 1e3)
-            mpc.add(out.mpc_ms)
-            wbc.add(out.wbc_ms)
-            if out.qp_failed:
-                summary.qp_failures += 1
-            np.abs(out.torques, out=ratio_buffer)
-            ratio_buffer /= effort_limit
-            ratio = float(ratio_buffer.max())
-            if ratio > max_ratio:
-                max_ratio = ratio
-            if out.touchdown is not None:
-                summary.steps_taken += 1
-                if recorder is not None:
-                    recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
-            for i, push in enumerate(pushes):
-                if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
-                    pushes_seen.add(i)
-                    recorder.event(
-                        obs_true.time, f"push {i}: {list(push.force)} N on {push.link} for {push.duration} s"
-                    )
-            # the world works in the model's joint order (it was built with model.joint_names)
-            world.step(out.torques)
-            if recorder is not None and sample is not None:
-                recorder.log(sample(world, obs_true, out, self.leg_index))
-            obs_true = world.observe()
-            reason = detect_fall(world, obs_true)
-            if reason is not None:
-                summary.fell, summary.fall_time, summary.fall_reason = True, round(obs_true.time, 4), reason
-                if self.recorder is not None:
-                    self.recorder.event(obs_true.time, f"fall: {reason}", "ERROR")
-                break
-            if progress is not None and (k + 1) % 100 == 0:
-                progress(obs_true.time, clock() - wall_start)
-        wall = clock() - wall_start
+        first = self._k
+        k = first - 1
+        wall_before = self._wall
+        wall_start = clock() - wall_before
+        obs_true = self._obs_true
+        try:
+            for k in range(first, first + n):
+                if k == half_tick:
+                    half_xy, half_time = obs_true.position_base_in_world[:2].copy(), obs_true.time
+                seen = obs_true if noisy is None else noisy(obs_true)
+                if sensed is not None:
+                    seen = sensed(seen)
+                t0 = clock()
+                out = compute(seen)
+                tick.add((clock() - t0) * 1e3)
+                mpc.add(out.mpc_ms)
+                wbc.add(out.wbc_ms)
+                if out.qp_failed:
+                    summary.qp_failures += 1
+                np.abs(out.torques, out=ratio_buffer)
+                ratio_buffer /= effort_limit
+                ratio = float(ratio_buffer.max())
+                if ratio > max_ratio:
+                    max_ratio = ratio
+                if out.touchdown is not None:
+                    summary.steps_taken += 1
+                    if recorder is not None:
+                        recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
+                for i, push in enumerate(pushes):
+                    if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
+                        pushes_seen.add(i)
+                        recorder.event(
+                            obs_true.time, f"push {i}: {list(push.force)} N on {push.link} for {push.duration} s"
+                        )
+                # the world works in the model's joint order (it was built with model.joint_names)
+                world.step(out.torques)
+                if recorder is not None and sample is not None:
+                    recorder.log(sample(world, obs_true, out, self.leg_index))
+                obs_true = world.observe()
+                reason = detect_fall(world, obs_true)
+                if reason is not None:
+                    summary.fell, summary.fall_time, summary.fall_reason = True, round(obs_true.time, 4), reason
+                    if self.recorder is not None:
+                        self.recorder.event(obs_true.time, f"fall: {reason}", "ERROR")
+                    break
+                if progress is not None and (k + 1) % 100 == 0:
+                    progress(obs_true.time, clock() - wall_start)
+        finally:
+            self._wall = clock() - wall_start
+            self._k = k + 1
+            self._obs_true, self._half_xy, self._half_time, self._max_ratio = obs_true, half_xy, half_time, max_ratio
+        return self._k - first
+
+    def summary(self) -> Summary:
+        """The summary of the ticks run so far (a new object; the loop can go on)."""
+        obs_true, wall = self._obs_true, self._wall
+        summary = replace(self._summary)
         end_xy = obs_true.position_base_in_world[:2]
         summary.sim_time = round(obs_true.time, 4)
         summary.wall_time = round(wall, 3)
         summary.real_time_factor = round(obs_true.time / wall, 3) if wall > 0 else 0.0
-        summary.distance = [round(float(x), 4) for x in end_xy - start_xy]
-        if obs_true.time > half_time:
-            mean_v = (end_xy - half_xy) / (obs_true.time - half_time)
+        summary.distance = [round(float(x), 4) for x in end_xy - self._start_xy]
+        if obs_true.time > self._half_time:
+            mean_v = (end_xy - self._half_xy) / (obs_true.time - self._half_time)
             summary.mean_velocity = [round(float(x), 4) for x in mean_v]
-        summary.max_torque_ratio = round(max_ratio, 4)
-        summary.tick_ms, summary.mpc_ms, summary.wbc_ms = tick.summary(), mpc.summary(False), wbc.summary(False)
-        if progress is not None:
-            progress(obs_true.time, wall)
+        summary.max_torque_ratio = round(self._max_ratio, 4)
+        summary.tick_ms = self._tick.summary()
+        summary.mpc_ms, summary.wbc_ms = self._mpc.summary(False), self._wbc.summary(False)
         return summary
+
+    def run(self, duration: float, progress: Callable[[float, float], None] | None = None) -> Summary:
+        """Run ``duration`` seconds (or up to a fall) from the start; return the summary."""
+        self.start(duration)
+        self.step(self.n_ticks, progress)
+        if progress is not None:
+            progress(self._obs_true.time, self._wall)
+        return self.summary()

@@ -295,6 +295,13 @@ class World:
         self.time = self.step_count * self.dt
         return tau
 
+    def add_push(self, push: Push) -> None:
+        """Schedule one more push, applied by :meth:`step` like the spec's pushes (an external
+        force on the link's origin while it is active)."""
+        if push.link not in self.link_index:
+            raise WalkctlError(f"push: no link {push.link!r}; links are {sorted(self.link_index)}")
+        self._pushes = (*self._pushes, push)
+
     def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """(application point, force) of the pushes acting now (for the recording)."""
         out = []

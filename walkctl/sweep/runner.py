@@ -47,7 +47,7 @@ def _worker_init() -> None:
 
 def run_trial(tree: dict, source: str) -> dict:
     """One closed-loop run without recording; returns its summary."""
-    from walkctl.cli import run_experiment  # the one place that wires a run
+    from walkctl.session import run_experiment  # the one place that wires a run
 
     exp = validate_tree(tree, source)
     return run_experiment(exp, recording=None, quiet=True)

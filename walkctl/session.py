@@ -1,0 +1,286 @@
+"""One run, built and stepped from Python: the one place that builds and wires
+config -> model -> world -> controller -> recorder -> closed loop. The CLI, the sweep workers,
+the tests and the benchmarks all go through it.
+
+    exp = load_experiment("push")
+    with Session(exp) as session:          # built, not yet stepped
+        session.push([0.0, 60.0, 0.0], duration=0.3)   # from now, on the pelvis, world frame
+        while session.step(500) and session.time < 10.0:
+            print(session.time, session.observation.position_base_in_world)
+        print(session.summary())
+
+    summary = run_experiment(exp, recording=Path("runs/push.rrd"))   # the whole duration
+
+The heavy modules (PyBullet, Pinocchio, Rerun) are imported when a session is built, not when
+this module is imported.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from walkctl import WalkctlError
+from walkctl.config import Experiment
+
+#: ``progress(sim_time, wall_seconds)``, called every 100 ticks and at the end
+Progress = Callable[[float, float], None]
+
+
+class Session:
+    """World, controller, recorder and closed loop of one experiment, ready to step.
+
+    ``recording``: a ``.rrd`` file to record to (None: no recording). ``gui``: PyBullet's GUI.
+    Hooks for tools that fingerprint or inspect a run (benchmarks/identity.py):
+    ``wrap_controller(controller) -> controller`` replaces the controller the loop calls (e.g. a
+    wrapper that sees every output), ``on_sample(sample)`` is called with every TickSample the
+    recorder receives (only when recording).
+
+    Attributes: ``exp``, ``model`` (the controller's RobotModel), ``world`` (the simulator),
+    ``controller``, ``recorder`` (or None), ``loop`` (the :class:`~walkctl.experiment.ClosedLoop`).
+    """
+
+    def __init__(
+        self,
+        exp: Experiment,
+        recording: Path | str | None = None,
+        gui: bool = False,
+        *,
+        wrap_controller: Callable[[Any], Any] | None = None,
+        on_sample: Callable[[Any], None] | None = None,
+    ) -> None:
+        from walkctl.control.controller import build_controller
+        from walkctl.experiment import ClosedLoop, world_spec
+        from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel, urdf_path
+        from walkctl.sim.world import World
+
+        self.exp = exp
+        self.recording = Path(recording) if recording is not None else None
+        self.recorder = None
+        self.world = None
+        self._closed = False
+        self.model = model = RobotModel(urdf_path(exp.robot.model))
+        nominal_q = model.standing_configuration()
+        self.world = world = World(world_spec(exp, model, gui=gui), model.joint_names)
+        try:
+            world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
+            controller = build_controller(model, exp.controller, exp.world.friction, exp.world.timestep)
+            if wrap_controller is not None:
+                controller = wrap_controller(controller)
+            self.controller = controller
+            sampler = None
+            if self.recording is not None:
+                from walkctl.record.rerun import RerunRecorder
+                from walkctl.record.urdf_shapes import load_link_shapes
+
+                self.recording.parent.mkdir(parents=True, exist_ok=True)
+                self.recorder = RerunRecorder(
+                    self.recording,
+                    link_names=world.link_names,
+                    link_shapes=load_link_shapes(model.urdf_path),
+                    leg_joint_names=list(LEG_JOINT_NAMES),
+                    experiment_name=exp.name,
+                    flush_every=1000,
+                )
+                if world.height_grid is not None:
+                    self.recorder.log_terrain(*world.height_grid.mesh())
+                else:
+                    s = 50.0
+                    self.recorder.log_terrain(
+                        np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float),
+                        np.array([[0, 1, 2], [0, 2, 3]]),
+                    )
+                sampler = Sampler(model, on_sample)
+            self.loop = ClosedLoop(exp, model, world, controller, self.recorder, sampler)
+            self.loop.start(exp.duration)
+        except BaseException:
+            self.close()
+            raise
+
+    # --- stepping -------------------------------------------------------------------------------
+
+    def step(self, n: int = 1, progress: Progress | None = None) -> int:
+        """Run ``n`` ticks of the world's timestep (1 ms), stopping early after a tick that ends
+        in a fall; returns the ticks run (0 once fallen). Not capped at the experiment's
+        duration: step as long as you like."""
+        if self._closed:
+            raise WalkctlError("the session is closed")
+        return self.loop.step(n, progress)
+
+    def run(self, seconds: float | None = None, progress: Progress | None = None) -> int:
+        """Step ``seconds`` more (default: what remains of the experiment's duration)."""
+        if seconds is None:
+            n = self.loop.n_ticks - self.loop.ticks
+        else:
+            n = int(round(seconds / self.world.dt))
+        return self.step(n, progress)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.loop.time
+
+    @property
+    def fell(self) -> bool:
+        return self.loop.fell
+
+    @property
+    def ticks(self) -> int:
+        return self.loop.ticks
+
+    @property
+    def observation(self):
+        """The robot's current true state (an :class:`~walkctl.robot.state.Observation`: joint
+        positions and velocities, base pose and twist in the world), before noise and delay."""
+        return self.loop.observation
+
+    def summary(self) -> dict[str, Any]:
+        """The summary dict of the ticks run so far: the same keys as ``walkctl run`` prints
+        (``mean_velocity`` over the part after half the experiment's duration)."""
+        out = self.loop.summary().as_dict()
+        out["recording"] = str(self.recording) if self.recording is not None else None
+        return out
+
+    # --- your own perturbations -----------------------------------------------------------------
+
+    def push(
+        self,
+        force: Sequence[float],
+        duration: float,
+        start: float | None = None,
+        link: str = "pelvis",
+    ) -> None:
+        """Schedule a push: the constant external ``force`` [N, world frame] on ``link``'s origin
+        for ``duration`` s from ``start`` (default: now), applied by the simulator like the
+        experiment file's ``perturbations.pushes`` (and drawn in the recording)."""
+        from walkctl.sim.perturbations import Push
+
+        if self._closed:
+            raise WalkctlError("the session is closed")
+        force = tuple(float(f) for f in force)
+        if len(force) != 3 or not all(np.isfinite(force)):
+            raise WalkctlError(f"push: force is three finite numbers [N], got {force}")
+        if not duration > 0:
+            raise WalkctlError(f"push: duration must be > 0 s, got {duration}")
+        when = self.time if start is None else float(start)
+        push = Push(when, float(duration), force, link)  # type: ignore[arg-type]
+        self.world.add_push(push)
+        if self.recorder is not None:
+            self.recorder.event(when, f"push (session): {list(force)} N on {link} for {duration} s")
+
+    # --- closing --------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Close the recorder (the file is complete) and the simulator. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self.recorder is not None:
+                self.recorder.close()
+        finally:
+            if self.world is not None:
+                self.world.close()
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_experiment(
+    exp: Experiment,
+    recording: Path | str | None = None,
+    quiet: bool = True,
+    gui: bool = False,
+    progress: Progress | None = None,
+) -> dict[str, Any]:
+    """Run ``exp`` for its whole duration (or up to a fall); return the summary dict of
+    ``walkctl run``. ``progress(sim_time, wall)`` is called every 100 ticks; without one and
+    with ``quiet=False``, a progress bar is drawn on stderr."""
+    bar = ProgressBar(exp.duration) if progress is None and not quiet else None
+    report = bar.update if bar is not None else progress
+    try:
+        with Session(exp, recording=recording, gui=gui) as session:
+            session.loop.step(session.loop.n_ticks, report)
+            if report is not None:
+                report(session.time, session.loop.wall)
+            return session.summary()
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+class Sampler:
+    """Turns the loop's state into the recorder's TickSample (link poses every 10th tick, the
+    swing arc every 50th). ``on_sample(sample)``, if given, sees every sample."""
+
+    def __init__(self, model, on_sample: Callable[[Any], None] | None = None) -> None:
+        import pinocchio
+
+        from walkctl.record.sample import TickSample
+        from walkctl.robot.model import state_from_observation
+
+        self.model = model
+        self.on_sample = on_sample
+        self.count = 0
+        self._poses = None
+        self._arc = None
+        self._pin, self._state_from_observation, self._sample = pinocchio, state_from_observation, TickSample
+
+    def __call__(self, world, obs, out, leg_index):
+        if self._poses is None or self.count % 10 == 0:
+            self._poses = world.link_poses()
+        if self.count % 50 == 0:  # the swing arc at 20 Hz: it moves slowly, its points cost
+            self._arc = out.swing_arc.points() if out.swing_arc is not None else None
+        self.count += 1
+        q, v = self._state_from_observation(obs)
+        self._pin.centerOfMass(self.model.model, self.model.data, q, v)
+        pushes = world.push_arrows()
+        sample = self._sample(
+            time=world.time,
+            link_positions_in_world=self._poses[0],
+            link_quaternions_xyzw_in_world=self._poses[1],
+            com_position_in_world=self.model.data.com[0].copy(),
+            com_velocity_in_world=self.model.data.vcom[0].copy(),
+            v_ref=out.v_ref,
+            leg_torques=out.torques[leg_index],
+            mpc_ms=out.mpc_ms,
+            wbc_ms=out.wbc_ms,
+            planned_footsteps_in_world=out.planned_footsteps_in_world,
+            swing_arc_in_world=self._arc,
+            push=pushes[0] if pushes else None,
+        )
+        if self.on_sample is not None:
+            self.on_sample(sample)
+        return sample
+
+
+class ProgressBar:
+    """A Rich progress bar on stderr: simulated time and real-time factor."""
+
+    def __init__(self, total: float) -> None:
+        from rich.console import Console
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.progress = Progress(
+            TextColumn("[bold]sim"),
+            BarColumn(),
+            TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+            TextColumn("RTF {task.fields[rtf]:.2f}"),
+            TimeElapsedColumn(),
+            console=Console(stderr=True),
+            transient=True,
+        )
+        self.task = self.progress.add_task("sim", total=total, rtf=0.0)
+        self.progress.start()
+
+    def update(self, sim_time: float, wall: float) -> None:
+        self.progress.update(self.task, completed=sim_time, rtf=sim_time / wall if wall > 0 else 0.0)
+
+    def close(self) -> None:
+        self.progress.stop()
