@@ -138,8 +138,9 @@ class Session:
         return self.loop.observation
 
     def summary(self) -> dict[str, Any]:
-        """The summary dict of the ticks run so far: the same keys as ``walkctl run`` prints
-        (``mean_velocity`` over the part after half the experiment's duration)."""
+        """The summary dict of the ticks run so far: the same keys as ``walkctl run`` prints.
+        ``mean_velocity`` is from half the experiment's duration on (from the start while the
+        session has not got there)."""
         out = self.loop.summary().as_dict()
         out["recording"] = str(self.recording) if self.recording is not None else None
         return out
