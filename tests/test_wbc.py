@@ -8,12 +8,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walkctl.control.wbc.constraints import contact_wrench_matrix
-from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
-from walkctl.control.wbc.qp import QPSettings
+from walkctl.control.qp import QPSettings
+from walkctl.control.wbc.controller import WbcParams, WbcRequest, WholeBodyController
+from walkctl.control.wbc.terms.contact_wrench import contact_wrench_matrix
 from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH, SIDES, RobotModel
 
-TIGHT = QPSettings(eps_abs=1e-10, eps_rel=1e-10, max_iter=20000, polish=True)
+TIGHT = WbcParams(qp=QPSettings(eps_abs=1e-10, eps_rel=1e-10, max_iter=20000, polish=True))
 SUPPORTS = {"double": (True, True), "left": (True, False), "right": (False, True)}
 
 
@@ -37,7 +37,7 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
     # double support with the walking controller's stand-phase damping; two held feet move
     # slowly (decaying 0.3 rad/s on every joint at 40 /s takes more than the torque limits)
     state = _state(model, seed, speed=0.05 if support == "double" else 0.3)
-    wbc = WholeBodyController(model, friction=0.8, settings=TIGHT)
+    wbc = WholeBodyController(model, friction=0.8, params=TIGHT)
     request = _request(support, np.random.default_rng(seed))
     if support == "double":
         request = replace(request, contact_damping=40.0)
@@ -67,7 +67,7 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
 
 def test_cop_is_inside_the_foot(model: RobotModel) -> None:
     state = _state(model, 5)
-    wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
+    wbc = WholeBodyController(model, friction=1.0, params=TIGHT)
     # a large sideways CoM acceleration in single support drives the CoP to the foot's edge
     result = wbc.solve(
         state,
@@ -94,20 +94,20 @@ def test_fallback_on_solver_failure_is_the_last_good_torque_decayed(model: Robot
     wbc = WholeBodyController(model, friction=1.0)
     good = wbc.solve(state, _request("double", np.random.default_rng(0)))
     assert good.solved
-    wbc.workspace._solver.update_settings(max_iter=1)
+    wbc.workspace.problem.update_settings(max_iter=1)
     relaxed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(1)))
-    assert not relaxed.solved and np.any(relaxed.torques != good.torques * wbc.fallback_decay)  # re-solved
-    wbc.relaxed_workspace._solver.update_settings(max_iter=1)
+    assert not relaxed.solved and np.any(relaxed.torques != good.torques * wbc.params.fallback_decay)  # re-solved
+    wbc.relaxed_workspace.problem.update_settings(max_iter=1)
     failed = wbc.solve(_state(model, 6), _request("right", np.random.default_rng(4)))
     assert not failed.solved
-    np.testing.assert_allclose(failed.torques, relaxed.torques * wbc.fallback_decay)
+    np.testing.assert_allclose(failed.torques, relaxed.torques * wbc.params.fallback_decay)
 
 
 def test_relaxed_resolve_obeys_the_floating_base_dynamics(model: RobotModel) -> None:
     """When the exact QP is infeasible the relaxed one still returns physics-consistent
     torques: the unactuated rows of Eq. 2 hold, wrenches stay in their cones."""
     state = _state(model, 4)
-    wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
+    wbc = WholeBodyController(model, friction=1.0, params=TIGHT)
     request = _request("left", np.random.default_rng(2))
     objective, constraint = wbc.build(state, request, relaxed=True)
     wbc.solve(state, request)  # sets up the workspaces

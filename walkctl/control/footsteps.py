@@ -24,11 +24,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
 from walkctl.control.lipm import time_constant, transition
-from walkctl.control.wbc.qp import FastOSQP
+from walkctl.control.qp import SOLVED, OSQPProblem, QPSettings, QPStatus
+
+# rho and its adaptation left at OSQP's defaults
+_SOLVER_SETTINGS = QPSettings(
+    eps_abs=1e-5, eps_rel=1e-5, max_iter=400, polish=False, rho=None, adaptive_rho_interval=None
+)
 
 
 @dataclass(frozen=True)
@@ -119,8 +123,7 @@ class FootstepMPC:
         self._rows_axis = rows
         self._H = sp.block_diag(H_axes, format="csc")
         self._C = sp.block_diag([C, C], format="csc")
-        self._solver: osqp.OSQP | None = None
-        self._fast: FastOSQP | None = None
+        self._solver: OSQPProblem | None = None
         self._last: np.ndarray | None = None
         self._last_side: bool | None = None
         # per-tick buffers and constants
@@ -221,33 +224,19 @@ class FootstepMPC:
             if fixed_next is not None:
                 lower[row] = upper[row] = fixed_next[axis]
         if self._solver is None:
-            self._solver = osqp.OSQP()
-            self._solver.setup(
-                self._H,
-                q,
-                self._C,
-                lower,
-                upper,
-                verbose=False,
-                eps_abs=1e-5,
-                eps_rel=1e-5,
-                polishing=False,
-                warm_starting=True,
-                max_iter=400,
-            )
-            self._fast = FastOSQP(self._solver)
+            self._solver = OSQPProblem(self._H, q, self._C, lower, upper, _SOLVER_SETTINGS)
         else:
-            self._fast.update(q=q, l=lower, u=upper)
+            self._solver.update(q=q, l=lower, u=upper)
             if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
                 self._solver.warm_start(x=self._shifted(self._last))  # the plan moved one step on
         self._last_side = stance_is_left
         # reset the x reach rows for the next tick (they were offset by the stance in place)
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
-        status, _, _, x = self._fast.solve()
-        solved = status in (1, 2)
-        usable = x is not None and status in (1, 2, 7) and np.isfinite(x).all()
+        status, _, _, x = self._solver.solve()
+        solved = status in SOLVED
+        usable = x is not None and (solved or status is QPStatus.MAX_ITER_REACHED) and np.isfinite(x).all()
         if usable:  # an unconverged ADMM iterate (max_iter) is still a better plan than a stale one
-            z = x  # a fresh array from the solver (FastOSQP.solve)
+            z = x  # a fresh array from the solver (OSQPProblem.solve)
             self._last = z
         elif self._last is not None:
             z = self._last

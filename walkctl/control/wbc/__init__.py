@@ -1,1 +1,1 @@
-"""walkctl.control.wbc."""
+"""The whole-body QP (paper Sec. II): ``controller.WholeBodyController``; its terms in ``terms/``."""
