@@ -71,7 +71,7 @@ def main() -> None:
             ws._p.values(objective.H, ws._px)
             ws._a.values(constraint.G, ws._ax)
             mid = time.perf_counter()
-            wbc._assembly.fill(state, request)
+            wbc.assembly.fill(state, request)
             fill_ms.append((time.perf_counter() - mid) * 1e3)
             build_ms.append((mid - start) * 1e3)
         print(f"{name:16s} build {stats(np.array(build_ms))}   fill {stats(np.array(fill_ms))}")

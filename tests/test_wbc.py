@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import ast
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
+import osqp
 import pinocchio as pin
 import pytest
 
-from walkctl.control.qp import QPSettings
+from walkctl.control.qp import SOLVED, QPSettings, QPStatus
 from walkctl.control.wbc.controller import WbcParams, WbcRequest, WholeBodyController
 from walkctl.control.wbc.terms.contact_wrench import contact_wrench_matrix
 from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH, SIDES, RobotModel
@@ -123,6 +126,68 @@ def test_fixed_pattern_covers_every_state(model: RobotModel) -> None:
         for support in SUPPORTS:
             objective, constraint = wbc.build(_state(model, 10 + seed), _request(support, np.random.default_rng(seed)))
             assert wbc.workspace.covers(objective.H, constraint.G)
+
+
+def test_fast_assembly_matches_the_dense_build(model: RobotModel) -> None:
+    """The per-tick path (Assembly.fill, into OSQP's value arrays) and the dense build sum the
+    same terms: equal to rounding on perturbed states, every support, exact and relaxed."""
+    wbc = WholeBodyController(model, friction=0.9)
+    wbc.solve(_state(model, 0), _request("double", np.random.default_rng(0)))  # set-up runs the check once
+    for seed in range(3):
+        wbc.assembly.check(_state(model, 20 + seed), seed=seed)
+
+
+class _KneeDamping:
+    """A task added from outside the package: w ||qdd_knees + k v_knees||^2."""
+
+    def __init__(self, model: RobotModel, weight: float) -> None:
+        self.knees = [i for i, v in enumerate(model.leg_v_indices) if model.joint_names[v - 6].endswith("_kny")]
+        self.model, self.weight = model, weight
+
+    def write(self, state, request, relaxed, sink) -> None:
+        jacobian = np.zeros((len(self.knees), self.model.nv))
+        jacobian[np.arange(len(self.knees)), self.model.leg_v_indices[self.knees]] = 1.0
+        sink.jacobian_rows(jacobian, -5.0 * state.v[self.model.leg_v_indices[self.knees]], self.weight)
+
+
+def test_a_new_task_is_one_term_in_the_list(model: RobotModel) -> None:
+    state, request = _state(model, 7), _request("left", np.random.default_rng(7))
+    plain = WholeBodyController(model, friction=1.0).solve(state, request)
+    wbc = WholeBodyController(model, friction=1.0)
+    wbc.problem.tasks.append(_KneeDamping(model, 1e3))
+    result = wbc.solve(state, request)  # the set-up check compares both paths with the new term
+    assert result.solved and not np.array_equal(result.torques, plain.torques)
+
+
+def test_statuses_are_osqps_own_by_name() -> None:
+    assert QPStatus.SOLVED == osqp.SolverStatus.OSQP_SOLVED
+    assert QPStatus.MAX_ITER_REACHED == osqp.SolverStatus.OSQP_MAX_ITER_REACHED
+    assert set(SOLVED) == {QPStatus.SOLVED, QPStatus.SOLVED_INACCURATE}
+
+
+def test_wbc_package_has_no_import_cycles() -> None:
+    """Over every import in walkctl/control/wbc and walkctl/control/qp.py, module-level or inside
+    functions."""
+    root = Path(__file__).resolve().parents[1]
+    files = [*sorted((root / "walkctl/control/wbc").rglob("*.py")), root / "walkctl/control/qp.py"]
+    names = {".".join(f.relative_to(root).with_suffix("").parts).removesuffix(".__init__"): f for f in files}
+    graph = {}
+    for name, path in names.items():
+        imported = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                imported |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
+            elif isinstance(node, ast.Import):
+                imported |= {a.name for a in node.names}
+        graph[name] = sorted(m for m in imported & names.keys() if m != name)
+
+    def visit(name: str, path: tuple[str, ...]) -> None:
+        for target in graph[name]:
+            assert target not in path, f"import cycle: {' -> '.join((*path, target))}"
+            visit(target, (*path, target))
+
+    for name in graph:
+        visit(name, (name,))
 
 
 def test_wrench_cone_rows() -> None:

@@ -85,6 +85,7 @@ class Assembly:
         self.q = np.zeros(L.n)
         # task rows (CoM: 3, foot: 6) over all the variables, zero on the wrenches; their
         # acceleration block is where a Jacobian's active columns are gathered
+        self._diagonal_views: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._task_rows: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for k in (3, 6):
             rows = np.zeros((k, L.n))
@@ -114,13 +115,23 @@ class Assembly:
         self.q += -2.0 * (full.T * weight) @ target
 
     def diagonal_rows(self, columns: slice, target: np.ndarray | None, weight: float) -> None:
+        key = (columns.start, columns.stop)
+        views = self._diagonal_views.get(key)
+        if views is None:
+            views = self._diagonal_views[key] = self._diagonal(columns)
+        hessian, gradient = views
+        hessian += 2.0 * weight
+        if target is not None:
+            gradient += (-2.0 * weight) * target
+
+    def _diagonal(self, columns: slice) -> tuple[np.ndarray, np.ndarray]:
+        """Views of the Hessian's diagonal and of q at these columns (acceleration block or wrenches)."""
         nq = self.nq
         if columns.stop <= nq:
-            self._hqq_diag[columns] += 2.0 * weight
-        else:
-            self._hww[columns.start - nq : columns.stop - nq] += 2.0 * weight
-        if target is not None:
-            self.q[columns] += (-2.0 * weight) * target
+            return self._hqq_diag[columns], self.q[columns]
+        if columns.start >= nq:
+            return self._hww[columns.start - nq : columns.stop - nq], self.q[columns]
+        raise ValueError(f"diagonal rows {columns} straddle the accelerations and the wrenches")
 
     # --- per tick -----------------------------------------------------------------------------
 
