@@ -18,7 +18,7 @@ from walkctl.robot.model import SIDES, RobotState
 def force_distribution_weights(
     position_com_in_world: np.ndarray,
     sole_positions_in_world: dict[str, np.ndarray],
-    min_distance: float = 1e-9,
+    min_distance: float,
 ) -> dict[str, float]:
     """Each foot's share of the CoM's horizontal distances to the feet [-]; half each when the
     distances sum below ``min_distance`` [m]."""
