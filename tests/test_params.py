@@ -31,9 +31,13 @@ def test_every_parameter_is_settable_and_reaches_the_dataclasses() -> None:
             value = "right" if default == "left" else "left"
         elif isinstance(default, tuple):
             value = [x + 0.05 for x in default]
+        elif default is None:  # an optional setting left to the solver
+            value = 1
         else:
             hi = bounds.get("le", bounds.get("lt", default + 1.0))
             value = (default + hi) / 2 if hi > default else default / 2
+            if isinstance(default, int):
+                value = int(value)
         params = load_experiment(WALK, [f"{path}={value!r}".replace("True", "true").replace("False", "false")])
         node = params.controller.to_params()
         for key in path.split(".")[1:]:

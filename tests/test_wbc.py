@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import ast
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
+import osqp
 import pinocchio as pin
 import pytest
 
-from walkctl.control.wbc.constraints import contact_wrench_matrix
-from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
-from walkctl.control.wbc.qp import QPSettings
+from walkctl.control.qp import SOLVED, QPSettings, QPStatus
+from walkctl.control.wbc.controller import WbcParams, WbcRequest, WholeBodyController
+from walkctl.control.wbc.terms.contact_wrench import contact_wrench_matrix
 from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH, SIDES, RobotModel
 
-TIGHT = QPSettings(eps_abs=1e-10, eps_rel=1e-10, max_iter=20000, polish=True)
+TIGHT = WbcParams(qp=QPSettings(eps_abs=1e-10, eps_rel=1e-10, max_iter=20000, polish=True))
 SUPPORTS = {"double": (True, True), "left": (True, False), "right": (False, True)}
 
 
@@ -37,7 +40,7 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
     # double support with the walking controller's stand-phase damping; two held feet move
     # slowly (decaying 0.3 rad/s on every joint at 40 /s takes more than the torque limits)
     state = _state(model, seed, speed=0.05 if support == "double" else 0.3)
-    wbc = WholeBodyController(model, friction=0.8, settings=TIGHT)
+    wbc = WholeBodyController(model, friction=0.8, params=TIGHT)
     request = _request(support, np.random.default_rng(seed))
     if support == "double":
         request = replace(request, contact_damping=40.0)
@@ -67,7 +70,7 @@ def test_answer_satisfies_equations_of_motion_and_contact_limits(model: RobotMod
 
 def test_cop_is_inside_the_foot(model: RobotModel) -> None:
     state = _state(model, 5)
-    wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
+    wbc = WholeBodyController(model, friction=1.0, params=TIGHT)
     # a large sideways CoM acceleration in single support drives the CoP to the foot's edge
     result = wbc.solve(
         state,
@@ -94,20 +97,20 @@ def test_fallback_on_solver_failure_is_the_last_good_torque_decayed(model: Robot
     wbc = WholeBodyController(model, friction=1.0)
     good = wbc.solve(state, _request("double", np.random.default_rng(0)))
     assert good.solved
-    wbc.workspace._solver.update_settings(max_iter=1)
+    wbc.workspace.problem.update_settings(max_iter=1)
     relaxed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(1)))
-    assert not relaxed.solved and np.any(relaxed.torques != good.torques * wbc.fallback_decay)  # re-solved
-    wbc.relaxed_workspace._solver.update_settings(max_iter=1)
+    assert not relaxed.solved and np.any(relaxed.torques != good.torques * wbc.params.fallback_decay)  # re-solved
+    wbc.relaxed_workspace.problem.update_settings(max_iter=1)
     failed = wbc.solve(_state(model, 6), _request("right", np.random.default_rng(4)))
     assert not failed.solved
-    np.testing.assert_allclose(failed.torques, relaxed.torques * wbc.fallback_decay)
+    np.testing.assert_allclose(failed.torques, relaxed.torques * wbc.params.fallback_decay)
 
 
 def test_relaxed_resolve_obeys_the_floating_base_dynamics(model: RobotModel) -> None:
     """When the exact QP is infeasible the relaxed one still returns physics-consistent
     torques: the unactuated rows of Eq. 2 hold, wrenches stay in their cones."""
     state = _state(model, 4)
-    wbc = WholeBodyController(model, friction=1.0, settings=TIGHT)
+    wbc = WholeBodyController(model, friction=1.0, params=TIGHT)
     request = _request("left", np.random.default_rng(2))
     objective, constraint = wbc.build(state, request, relaxed=True)
     wbc.solve(state, request)  # sets up the workspaces
@@ -123,6 +126,68 @@ def test_fixed_pattern_covers_every_state(model: RobotModel) -> None:
         for support in SUPPORTS:
             objective, constraint = wbc.build(_state(model, 10 + seed), _request(support, np.random.default_rng(seed)))
             assert wbc.workspace.covers(objective.H, constraint.G)
+
+
+def test_fast_assembly_matches_the_dense_build(model: RobotModel) -> None:
+    """The per-tick path (Assembly.fill, into OSQP's value arrays) and the dense build sum the
+    same terms: equal to rounding on perturbed states, every support, exact and relaxed."""
+    wbc = WholeBodyController(model, friction=0.9)
+    wbc.solve(_state(model, 0), _request("double", np.random.default_rng(0)))  # set-up runs the check once
+    for seed in range(3):
+        wbc.assembly.check(_state(model, 20 + seed), seed=seed)
+
+
+class _KneeDamping:
+    """A task added from outside the package: w ||qdd_knees + k v_knees||^2."""
+
+    def __init__(self, model: RobotModel, weight: float) -> None:
+        self.knees = [i for i, v in enumerate(model.leg_v_indices) if model.joint_names[v - 6].endswith("_kny")]
+        self.model, self.weight = model, weight
+
+    def write(self, state, request, relaxed, sink) -> None:
+        jacobian = np.zeros((len(self.knees), self.model.nv))
+        jacobian[np.arange(len(self.knees)), self.model.leg_v_indices[self.knees]] = 1.0
+        sink.jacobian_rows(jacobian, -5.0 * state.v[self.model.leg_v_indices[self.knees]], self.weight)
+
+
+def test_a_new_task_is_one_term_in_the_list(model: RobotModel) -> None:
+    state, request = _state(model, 7), _request("left", np.random.default_rng(7))
+    plain = WholeBodyController(model, friction=1.0).solve(state, request)
+    wbc = WholeBodyController(model, friction=1.0)
+    wbc.problem.tasks.append(_KneeDamping(model, 1e3))
+    result = wbc.solve(state, request)  # the set-up check compares both paths with the new term
+    assert result.solved and not np.array_equal(result.torques, plain.torques)
+
+
+def test_statuses_are_osqps_own_by_name() -> None:
+    assert QPStatus.SOLVED == osqp.SolverStatus.OSQP_SOLVED
+    assert QPStatus.MAX_ITER_REACHED == osqp.SolverStatus.OSQP_MAX_ITER_REACHED
+    assert set(SOLVED) == {QPStatus.SOLVED, QPStatus.SOLVED_INACCURATE}
+
+
+def test_wbc_package_has_no_import_cycles() -> None:
+    """Over every import in walkctl/control/wbc and walkctl/control/qp.py, module-level or inside
+    functions."""
+    root = Path(__file__).resolve().parents[1]
+    files = [*sorted((root / "walkctl/control/wbc").rglob("*.py")), root / "walkctl/control/qp.py"]
+    names = {".".join(f.relative_to(root).with_suffix("").parts).removesuffix(".__init__"): f for f in files}
+    graph = {}
+    for name, path in names.items():
+        imported = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                imported |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
+            elif isinstance(node, ast.Import):
+                imported |= {a.name for a in node.names}
+        graph[name] = sorted(m for m in imported & names.keys() if m != name)
+
+    def visit(name: str, path: tuple[str, ...]) -> None:
+        for target in graph[name]:
+            assert target not in path, f"import cycle: {' -> '.join((*path, target))}"
+            visit(target, (*path, target))
+
+    for name in graph:
+        visit(name, (name,))
 
 
 def test_wrench_cone_rows() -> None:

@@ -199,6 +199,7 @@ def _leaf_rows(cls: type, prefix: str, default: Any) -> Iterator[tuple]:
 StateFilterConfig = _schema_of(control_params.FilterConfig)
 GainsConfig = _schema_of(control_params.GainParams)
 MpcConfig = _schema_of(control_params.MpcParams)
+WbcConfig = _schema_of(control_params.WbcParams)
 
 
 class ControllerConfig(_Frozen):
@@ -212,6 +213,7 @@ class ControllerConfig(_Frozen):
     state_filter: StateFilterConfig = StateFilterConfig()
     gains: GainsConfig = GainsConfig()
     mpc: MpcConfig = MpcConfig()
+    wbc: WbcConfig = WbcConfig()
 
     def to_params(self) -> control_params.ControllerParams:
         """The plain frozen parameters the controllers are built from (``control/`` does not

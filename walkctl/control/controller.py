@@ -21,7 +21,7 @@ __all__ = ["ControlOutput", "Controller", "build_controller"]
 def build_controller(model: RobotModel, params: ControllerParams, friction: float, timestep: float = 0.001):
     """The controller for ``params.mode``: ``stand`` (double-support balance) or ``walk``,
     reading its observations through the state filter (``params.state_filter``)."""
-    wbc = WholeBodyController(model, friction)
+    wbc = WholeBodyController(model, friction, params.wbc)
     if params.mode == "stand":
         inner = StandController(model, wbc, params.gains.stand)
     else:

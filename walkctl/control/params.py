@@ -122,6 +122,27 @@ class GainParams:
 
 
 @dataclass(frozen=True)
+class QPSettings:
+    """OSQP settings of one QP; ``null`` (None) leaves OSQP's own default."""
+
+    eps_abs: float = param(1e-5, "", "absolute tolerance on the primal and dual residuals", gt=0.0, le=1.0)
+    eps_rel: float = param(1e-5, "", "relative tolerance on the primal and dual residuals", ge=0.0, le=1.0)
+    max_iter: int = param(2000, "", "ADMM iterations before giving up (status max_iter_reached)", ge=1, le=10**6)
+    polish: bool = param(False, "", "refine the solution with an active-set step after ADMM")
+    rho: float | None = param(0.1, "", "initial ADMM step size (null: OSQP's default)", gt=0.0)
+    adaptive_rho_interval: int | None = param(
+        25, "", "iterations between step-size updates (null: OSQP's default)", ge=0, le=10**6
+    )
+    warm_start: bool = param(True, "", "start each solve from the previous solution")
+
+    def osqp_kwargs(self) -> dict[str, float | int | bool]:
+        """The settings as ``osqp.OSQP.setup`` keywords (``None`` fields left out)."""
+        names = {"polish": "polishing", "warm_start": "warm_starting"}
+        values = {names.get(f.name, f.name): getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {k: v for k, v in values.items() if v is not None}
+
+
+@dataclass(frozen=True)
 class FootstepLimits:
     """Reach of one step relative to the previous footstep (sole centres)."""
 
@@ -151,6 +172,63 @@ class MpcParams:
 
     weights: FootstepWeights = param(FootstepWeights(), "", "cost weights")
     limits: FootstepLimits = param(FootstepLimits(), "", "kinematic reach")
+    # rho and its adaptation left at OSQP's defaults
+    solver: QPSettings = param(
+        QPSettings(max_iter=400, rho=None, adaptive_rho_interval=None), "", "the footstep QP's OSQP settings"
+    )
+
+
+@dataclass(frozen=True)
+class WbcWeights:
+    """The whole-body QP's task weights: the CoM and the swing foot dominate, the torso follows,
+    and regularisation only picks among equivalent answers."""
+
+    com: float = param(100.0, "1/(m/s^2)^2", "CoM acceleration task", ge=0.0)
+    base_orientation: float = param(10.0, "1/(rad/s^2)^2", "torso (floating-base) angular acceleration task", ge=0.0)
+    swing_foot: float = param(100.0, "1/(m/s^2)^2", "swing foot's 6D sole acceleration task", ge=0.0)
+    force_distribution: float = param(
+        1e-5, "1/N^2", "stance wrench, scaled per foot by its share of the CoM distance", ge=0.0
+    )
+    wrench_regularization: float = param(1e-7, "1/N^2", "every foot's wrench", ge=0.0)
+    acceleration_regularization: float = param(1e-3, "1/(m/s^2)^2", "base and leg accelerations", ge=0.0)
+    relaxed_contact: float = param(
+        1e4, "1/(m/s^2)^2", "stance feet's no-acceleration as a task, in the relaxed re-solve", ge=0.0
+    )
+
+
+@dataclass(frozen=True)
+class ComAccelerationLimits:
+    """The paper's acceleration regulator: the CoM accelerations a contact can deliver."""
+
+    horizontal_friction_fraction: float = param(
+        0.9, "", "horizontal CoM acceleration <= this x (mu / sqrt 2) g", gt=0.0, le=1.0
+    )
+    downward_gravity_fraction: float = param(0.9, "", "vertical CoM acceleration >= -this x g", ge=0.0, le=1.0)
+    upward_gravity_fraction: float = param(1.0, "", "vertical CoM acceleration <= this x g", ge=0.0, le=5.0)
+
+
+@dataclass(frozen=True)
+class WbcParams:
+    """``controller.wbc``: every parameter of the whole-body QP (``control.wbc``)."""
+
+    weights: WbcWeights = param(WbcWeights(), "", "task weights")
+    com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
+    qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the relaxed QP")
+    joint_range_margin: float = param(0.05, "rad", "leg joints kept this far inside the URDF range", ge=0.0, le=0.5)
+    min_knee_flexion: float = param(
+        0.2, "rad", "knee lower bound, away from the stretched-leg singularity", ge=0.0, le=1.5
+    )
+    limit_horizon: float = param(
+        0.05, "s", "look-ahead of the joint-range rows: q + v h + qdd h^2 / 2 in range", gt=0.0, le=1.0
+    )
+    limit_acceleration: float = param(400.0, "rad/s^2", "joint-range rows' bounds clipped to +- this", gt=0.0)
+    max_normal_force_factor: float = param(
+        4.0, "", "each foot's normal force <= this x the robot's weight m g", gt=0.0, le=100.0
+    )
+    force_distribution_min_distance: float = param(
+        1e-9, "m", "CoM-to-feet distances summing below this: half the weight each", gt=0.0, le=1.0
+    )
+    fallback_decay: float = param(0.95, "", "last good torques x this per consecutive failed tick", ge=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
@@ -175,3 +253,4 @@ class ControllerParams:
     state_filter: FilterConfig = FilterConfig()
     gains: GainParams = GainParams()
     mpc: MpcParams = MpcParams()
+    wbc: WbcParams = WbcParams()

@@ -66,6 +66,7 @@ class WalkController:
             params.foot_separation,
             params.mpc.limits,
             params.mpc.weights,
+            params.mpc.solver,
         )
         self.speed = SpeedRegulator(
             np.array(params.v_ref), params.gains.speed, position_feedback=params.position_feedback

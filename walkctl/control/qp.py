@@ -1,35 +1,85 @@
-"""OSQP workspace for the whole-body QP: the sparsity pattern is fixed at set-up, matrices
-are updated in place every tick, and the solver is warm-started.
+"""The OSQP adapter shared by the whole-body QP and the footstep MPC: the only module that knows
+OSQP's form  min 1/2 x^T P x + q^T x  s.t.  l <= A x <= u  and its status codes.
 
-The only module that knows OSQP's form:  min 1/2 x^T P x + q^T x  s.t.  l <= A x <= u.
+- ``QPSettings``: the solver settings a QP is set up with.
+- ``QPStatus``: OSQP's outcomes by name (mapped from ``osqp.SolverStatus``); ``SOLVED`` is the
+  set of those whose ``x`` is a solution.
+- ``OSQPProblem``: one problem set up once, then updated in place and warm-started every tick,
+  through the extension object's calls (no Python-side bookkeeping per tick).
+- ``QPWorkspace``: an ``OSQPProblem`` over a fixed sparsity pattern given as dense masks, for
+  a problem whose matrices change every tick (the whole-body QP).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import enum
+from typing import NamedTuple
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
 
-SOLVED = {1, 2}  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
+from walkctl.control.params import QPSettings
+
 _TINY = 1e-30  # stands in for a structural entry that happens to be 0 at set-up
-OSQP_INFINITY = 1e30
+OSQP_INFINITY = 1e30  # OSQP treats bounds beyond this as infinite; larger ones are clipped to it
 
 
-class FastOSQP:
-    """The per-tick calls of an ``osqp.OSQP`` (1.x) without the Python wrapper's bookkeeping
-    (derivative caches, a results namespace built on every solve: ~50 us a tick here).
-    Falls back to the public API if the extension object is not where 1.x keeps it."""
+class QPStatus(enum.IntEnum):
+    """OSQP's solver statuses by name, with OSQP's own values."""
 
-    def __init__(self, solver: osqp.OSQP) -> None:
-        self.solver = solver
-        self._ext = getattr(solver, "_solver", None)
+    SOLVED = osqp.SolverStatus.OSQP_SOLVED
+    SOLVED_INACCURATE = osqp.SolverStatus.OSQP_SOLVED_INACCURATE
+    PRIMAL_INFEASIBLE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE
+    PRIMAL_INFEASIBLE_INACCURATE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE
+    DUAL_INFEASIBLE = osqp.SolverStatus.OSQP_DUAL_INFEASIBLE
+    DUAL_INFEASIBLE_INACCURATE = osqp.SolverStatus.OSQP_DUAL_INFEASIBLE_INACCURATE
+    MAX_ITER_REACHED = osqp.SolverStatus.OSQP_MAX_ITER_REACHED
+    TIME_LIMIT_REACHED = osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED
+    NON_CONVEX = osqp.SolverStatus.OSQP_NON_CVX
+    INTERRUPTED = osqp.SolverStatus.OSQP_SIGINT
+    UNSOLVED = osqp.SolverStatus.OSQP_UNSOLVED
+
+
+SOLVED = frozenset({QPStatus.SOLVED, QPStatus.SOLVED_INACCURATE})  # x is a solution
+_STATUS = {int(s): s for s in QPStatus}  # OSQP's integer -> QPStatus, without the enum's lookup
+
+
+def _status(value: int) -> QPStatus:
+    return _STATUS.get(value, QPStatus.UNSOLVED)  # a value this osqp does not list: not solved
+
+
+class QPResult(NamedTuple):
+    status: QPStatus
+    status_text: str  # OSQP's own wording of the status
+    iterations: int
+    x: np.ndarray | None  # a fresh array that the caller may keep; None if OSQP returned none
+
+
+class OSQPProblem:
+    """An ``osqp.OSQP`` (1.x) set up once; the per-tick calls go to its extension object,
+    without the Python wrapper's bookkeeping (derivative caches, a results namespace built on
+    every solve: ~50 us a tick for the whole-body QP). Falls back to the public API if the
+    extension object is not where 1.x keeps it."""
+
+    def __init__(
+        self,
+        P: sp.csc_matrix,
+        q: np.ndarray,
+        A: sp.csc_matrix,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        settings: QPSettings,
+    ) -> None:
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, q, A, lower, upper, verbose=False, **settings.osqp_kwargs())
+        self._ext = getattr(self.solver, "_solver", None)
         if self._ext is None or not hasattr(self._ext, "update_data_vec"):
             self._ext = None
         self._bound_buffers: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # OSQP copies what it is given
 
     def update(self, q=None, l=None, u=None, Px=None, Ax=None) -> None:  # noqa: E741
+        """New values of the vectors and of the matrices' stored entries (in CSC order)."""
         if self._ext is None:
             kwargs = {k: v for k, v in {"q": q, "l": l, "u": u, "Px": Px, "Ax": Ax}.items() if v is not None}
             self.solver.update(**kwargs)
@@ -48,25 +98,22 @@ class FastOSQP:
         if Px is not None or Ax is not None:
             self._ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
 
-    def solve(self) -> tuple[int, str, int, np.ndarray | None]:
-        """(status_val, status, iterations, x); x is a fresh array that the caller may keep."""
+    def warm_start(self, x: np.ndarray) -> None:
+        """Start the next solve from this primal point."""
+        self.solver.warm_start(x=x)
+
+    def update_settings(self, **settings) -> None:
+        """OSQP's ``update_settings`` (the settings that may change after set-up)."""
+        self.solver.update_settings(**settings)
+
+    def solve(self) -> QPResult:
         if self._ext is None:
             result = self.solver.solve(raise_error=False)
             x = None if result.x is None else np.array(result.x)
-            return result.info.status_val, result.info.status, result.info.iter, x
+            return QPResult(_status(result.info.status_val), result.info.status, result.info.iter, x)
         self._ext.solve()
         info = self._ext.info
-        return info.status_val, info.status, info.iter, self._ext.solution.x  # a new array per access
-
-
-@dataclass(frozen=True)
-class QPSettings:
-    eps_abs: float = 1e-5
-    eps_rel: float = 1e-5
-    max_iter: int = 2000
-    polish: bool = False
-    rho: float = 0.1
-    adaptive_rho_interval: int = 25
+        return QPResult(_status(info.status_val), info.status, info.iter, self._ext.solution.x)  # new x per access
 
 
 class _Pattern:
@@ -89,7 +136,8 @@ class _Pattern:
 
 
 class QPWorkspace:
-    """Set up once with pattern masks for P (upper triangle used) and A."""
+    """Set up once with pattern masks for P (upper triangle used) and A; OSQP itself is set up
+    by the first solve, with its values."""
 
     def __init__(self, p_mask: np.ndarray, a_mask: np.ndarray, settings: QPSettings = QPSettings()) -> None:
         n = p_mask.shape[0]
@@ -98,31 +146,10 @@ class QPWorkspace:
         self._px = np.zeros(len(self._p.rows))
         self._ax = np.zeros(len(self._a.rows))
         self.settings = settings
-        self._solver: osqp.OSQP | None = None
-        self._fast: FastOSQP | None = None
+        self.problem: OSQPProblem | None = None
         self.n, self.m = n, a_mask.shape[0]
-        self.last_status = "not run"
+        self.last_status = "not run"  # OSQP's wording
         self.last_iterations = 0
-
-    def _setup(self, Px: np.ndarray, q: np.ndarray, Ax: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        s = self.settings
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            self._p.matrix(Px),
-            q,
-            self._a.matrix(Ax),
-            lower,
-            upper,
-            verbose=False,
-            eps_abs=s.eps_abs,
-            eps_rel=s.eps_rel,
-            max_iter=s.max_iter,
-            polishing=s.polish,
-            warm_starting=True,
-            rho=s.rho,
-            adaptive_rho_interval=s.adaptive_rho_interval,
-        )
-        self._fast = FastOSQP(self._solver)
 
     def solve(
         self,
@@ -145,15 +172,12 @@ class QPWorkspace:
     ) -> np.ndarray | None:
         """As ``solve``, given the values at the pattern (``Px``: P's upper triangle, ``Ax``; in CSC
         order). The first call sets OSQP up with them, later ones update it in place."""
-        if self._solver is None:
-            self._setup(Px, q, Ax, lower, upper)
+        if self.problem is None:
+            self.problem = OSQPProblem(self._p.matrix(Px), q, self._a.matrix(Ax), lower, upper, self.settings)
         else:
-            self._fast.update(q=q, l=lower, u=upper, Px=Px, Ax=Ax)
-        return self._result()
-
-    def _result(self) -> np.ndarray | None:
-        status_val, self.last_status, self.last_iterations, x = self._fast.solve()
-        if status_val not in SOLVED or x is None or not np.isfinite(x).all():
+            self.problem.update(q=q, l=lower, u=upper, Px=Px, Ax=Ax)
+        status, self.last_status, self.last_iterations, x = self.problem.solve()
+        if status not in SOLVED or x is None or not np.isfinite(x).all():
             return None
         return x
 
