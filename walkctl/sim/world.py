@@ -58,6 +58,8 @@ class WorldSpec:
     #: Joints held by the on-board PD servo (upper body, as the paper): name -> (kp, kd).
     servo_gains: Mapping[str, tuple[float, float]] | None = None
     gui: bool = False
+    #: The physics engine (``walkctl.sim.base.make_world``): "pybullet" (this module) or "mujoco".
+    engine: str = "pybullet"
 
 
 def _quat_to_matrix(quat_xyzw: Sequence[float]) -> np.ndarray:

@@ -1,0 +1,100 @@
+"""The World protocol the closed loop and the recorder talk to, and the engine factory.
+
+Two implementations: :class:`walkctl.sim.world.World` (PyBullet, the default) and
+:class:`walkctl.sim.mujoco_world.MujocoWorld`. Both take joint torques in the order they were
+built with, clip them to the URDF effort limits, hold the upper body with the same servo PD,
+apply the scheduled pushes for their windows only, and report the same
+:class:`~walkctl.robot.state.Observation` (pelvis link frame; velocities in the world frame).
+MuJoCo is imported only when it is asked for. (``WorldSpec`` still lives in ``sim/world.py``,
+so importing it loads PyBullet too; moving the spec here would decouple the two.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+import numpy as np
+
+from walkctl import WalkctlError
+from walkctl.robot.state import Observation
+from walkctl.sim.terrain import HeightGrid
+
+if TYPE_CHECKING:
+    from walkctl.sim.world import WorldSpec
+
+#: ``world.engine`` values, the default first.
+ENGINES = ("pybullet", "mujoco")
+
+
+@runtime_checkable
+class World(Protocol):
+    """What the loop (``experiment.ClosedLoop``, ``detect_fall``), the run builder and the
+    recorder's sampler use of a simulated world."""
+
+    spec: WorldSpec
+    dt: float  # [s] physics timestep
+    time: float  # [s] simulated time, step_count * dt
+    step_count: int
+    joint_names: list[str]  # the joint order of observe() and step()
+    link_names: list[str]  # the order of link_poses(): the pelvis first, then PyBullet's link order
+    effort_limit: np.ndarray  # [N m] URDF effort limits in joint_names order
+    height_grid: HeightGrid | None  # the ground's heights for rough / slope terrain, else None
+
+    def reset(
+        self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0005
+    ) -> None:
+        """Place the robot standing, at rest (before the first step only)."""
+        ...
+
+    def observe(self) -> Observation:
+        """The true state now (joint states, pelvis link frame pose, twist in world)."""
+        ...
+
+    def step(self, commanded_torques: np.ndarray) -> np.ndarray:
+        """One timestep with these torques (+ servo, noise, clipped); returns what was applied."""
+        ...
+
+    def ground_height(self, x: float, y: float) -> float: ...
+
+    def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(application point, force) of the pushes acting now."""
+        ...
+
+    def non_foot_ground_contacts(self) -> list[str]:
+        """Links other than the feet touching the ground (the fall rule)."""
+        ...
+
+    def foot_contact_forces(self) -> dict[str, float]:
+        """Normal force [N] of each foot on the ground."""
+        ...
+
+    def link_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """URDF link frame positions (L, 3) and quaternions xyzw (L, 4), ``link_names`` order."""
+        ...
+
+    def link_world_position(self, link: str) -> np.ndarray: ...
+
+    def link_z_axis_in_world_z(self, link: str) -> float: ...
+
+    def link_world_rotation(self, link: str) -> np.ndarray: ...
+
+    def close(self) -> None: ...
+
+    def __enter__(self) -> World: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
+
+def make_world(spec: WorldSpec, joint_names: Sequence[str]) -> World:
+    """The world of ``spec.engine``: ``"pybullet"`` (default) or ``"mujoco"``."""
+    engine = getattr(spec, "engine", "pybullet")
+    if engine == "pybullet":
+        from walkctl.sim.world import World as PybulletWorld
+
+        return PybulletWorld(spec, joint_names)
+    if engine == "mujoco":
+        from walkctl.sim.mujoco_world import MujocoWorld
+
+        return MujocoWorld(spec, joint_names)
+    raise WalkctlError(f"world.engine: expected one of {', '.join(ENGINES)}, got {engine!r}")

@@ -1,0 +1,373 @@
+"""The simulated world in MuJoCo: the second engine, with the PyBullet world's interface.
+
+The only module that imports MuJoCo. It mirrors :class:`walkctl.sim.world.World` method by
+method (same joint order, same frames, same clipping and servo, same push windows), so that
+the loop, the controller and the recorder cannot tell the engines apart except by their
+physics. Conventions mapped here:
+
+- MuJoCo's quaternions are (w, x, y, z); walkctl's are (x, y, z, w).
+- The free joint's ``qvel[0:3]`` is the linear velocity of the pelvis *link frame* origin in
+  the world frame, ``qvel[3:6]`` its angular velocity in the *body* (pelvis) frame. The
+  observation (as PyBullet's) carries both in the world frame.
+- A MuJoCo body frame is the URDF link frame; ``xipos`` is the link's centre of mass (where
+  ``xfrc_applied`` acts, as PyBullet's pushes do at the link's CoM).
+- Friction of two geoms combines by maximum (PyBullet: by product). The floor and every robot
+  geom get ``spec.friction``, so either rule gives ``spec.friction``.
+- PyBullet loads the robot without ``URDF_USE_SELF_COLLISION``: links do not collide with each
+  other. Here robot geoms have ``contype=1, conaffinity=0`` and the ground ``1, 1``: robot-ground
+  pairs collide, robot-robot pairs never do.
+
+Honest physics: the robot moves only by gravity, contact, the commanded (clipped) torques and
+the scheduled pushes, which are written to ``xfrc_applied`` for their window only. No mocap
+bodies, welds or equality constraints; ``qpos``/``qvel`` are written in ``reset`` only.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from walkctl import WalkctlError
+from walkctl.constants import GRAVITY
+from walkctl.robot.state import Observation
+from walkctl.sim.perturbations import active_pushes, apply_model_errors
+from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
+from walkctl.sim.world import FOOT_LINKS, WorldSpec
+
+#: friction coefficient above which a run is not honest (the reference's foot mu is 1.5)
+MAX_FRICTION = 1.5
+#: Contact model of every robot and ground geom (measured: docs/engines.md). MuJoCo's default
+#: contact is soft for a 148 kg robot on 0.26 m feet: with solref (0.02, 1) the soles sink
+#: ~1.5 mm, a PD-held stance (which stands in PyBullet) rocks onto its heels and tips over
+#: after ~2.5 s, and the whole-body controller (which assumes rigid contact) excites a growing
+#: contact-force oscillation and falls in 0.5 s. ``solref``: a 5 ms time constant (5 timesteps
+#: at 1 kHz; MuJoCo asks for >= 2), critically damped. ``solimp``: impedance 0.99-0.999 (the
+#: constraint removes 99 % of the violation per time constant instead of 90-95 %).
+CONTACT_SOLREF = (0.005, 1.0)
+CONTACT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+#: [m] depth of the height field's base below its lowest point (MuJoCo's ``size[3]``)
+_HFIELD_BASE = 0.5
+_BODY = mujoco.mjtObj.mjOBJ_BODY
+
+
+def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    return np.array((quat_wxyz[1], quat_wxyz[2], quat_wxyz[3], quat_wxyz[0]))
+
+
+def _urdf_effort_limits(urdf_text: str) -> dict[str, float]:
+    root = ET.fromstring(urdf_text)
+    return {
+        j.get("name"): float(j.find("limit").get("effort"))
+        for j in root.findall("joint")
+        if j.get("type") == "revolute" and j.find("limit") is not None
+    }
+
+
+def _set_contact(geom: mujoco.MjsGeom, mu: float) -> None:
+    """Sliding friction ``mu`` only (condim 3: no torsional or rolling friction, as PyBullet's
+    default), and the contact model above."""
+    geom.condim = 3
+    geom.friction = [mu, 0.0, 0.0]
+    geom.solref = CONTACT_SOLREF
+    geom.solimp = CONTACT_SOLIMP
+
+
+def build_model(spec: WorldSpec, urdf_text: str) -> tuple[mujoco.MjModel, HeightGrid | None]:
+    """Compile the MuJoCo model: the URDF robot on a free joint, the ground, one motor per
+    revolute joint (``ctrlrange`` = URDF effort limit), ``spec.timestep``, gravity as walkctl's."""
+    if not 0.0 < spec.friction <= MAX_FRICTION:
+        raise WalkctlError(f"world.friction: {spec.friction} is outside (0, {MAX_FRICTION}]")
+    ms = mujoco.MjSpec.from_string(urdf_text)
+    # Otherwise MuJoCo fuses the pelvis (attached to the world without a joint in a URDF) into
+    # the world body: a fixed robot that loses the pelvis' 17.9 kg.
+    ms.compiler.fusestatic = False
+    ms.option.timestep = spec.timestep
+    ms.option.gravity = [0.0, 0.0, -GRAVITY]
+    # The Coulomb cone itself; the default pyramid (its linearisation) gives contact-force
+    # spikes of 5 x weight under the whole-body controller, the elliptic cone 1.4 x.
+    ms.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    ms.body("pelvis").add_freejoint(name="base")
+    mu = float(spec.friction)
+    for geom in ms.geoms:
+        geom.contype, geom.conaffinity = 1, 0  # no self-collision (as PyBullet's load flags)
+        _set_contact(geom, mu)
+    grid = _add_ground(ms, spec, mu)
+    for name, effort in _urdf_effort_limits(urdf_text).items():
+        act = ms.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_motor()
+        act.ctrllimited = True
+        act.ctrlrange = [-effort, effort]
+    return ms.compile(), grid
+
+
+def _add_ground(ms: mujoco.MjSpec, spec: WorldSpec, mu: float) -> HeightGrid | None:
+    """A plane for flat ground; else a height field with the PyBullet surface's grid: the same
+    vertices (``terrain.py``'s heights), each cell split into two triangles."""
+    t = spec.terrain
+    if t.kind == "flat":
+        geom = ms.worldbody.add_geom(
+            name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], contype=1, conaffinity=1
+        )
+        _set_contact(geom, mu)
+        return None
+    cell = 0.05  # as the PyBullet world
+    if t.kind == "rough":
+        grid = rough_heights(spec.extent_x, spec.extent_y, cell, t.amplitude, t.wavelength, t.seed)
+    elif t.kind == "slope":
+        grid = slope_heights(spec.extent_x, spec.extent_y, cell, t.start, t.increment, t.every, t.max)
+    else:
+        raise WalkctlError(f"world.terrain.kind: expected flat, rough or slope, got {t.kind!r}")
+    nx, ny = grid.heights.shape
+    low, high = float(grid.heights.min()), float(grid.heights.max())
+    span = max(high - low, 1e-6)
+    hf = ms.add_hfield(name="terrain")
+    # MuJoCo's height field: row r is y, column c is x (row-major), elevations normalised to
+    # [0, 1] and scaled by size[2] above the geom's z; size[0:2] are half extents.
+    hf.nrow, hf.ncol = ny, nx
+    hf.size = [cell * (nx - 1) / 2, cell * (ny - 1) / 2, span, _HFIELD_BASE]
+    hf.userdata = ((grid.heights.T - low) / span).ravel().tolist()
+    center = [grid.x0 + cell * (nx - 1) / 2, grid.y0 + cell * (ny - 1) / 2, low]
+    geom = ms.worldbody.add_geom(
+        name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=center, contype=1, conaffinity=1
+    )
+    _set_contact(geom, mu)
+    return grid
+
+
+class MujocoWorld:
+    """MuJoCo world with the robot standing at the origin (``reset``) and a torque interface:
+    the same public interface and semantics as the PyBullet :class:`~walkctl.sim.world.World`."""
+
+    engine = "mujoco"
+
+    def __init__(self, spec: WorldSpec, joint_names: Sequence[str]) -> None:
+        self.spec = spec
+        self.dt = spec.timestep
+        self.time = 0.0
+        self.step_count = 0
+        self._rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x70]))
+        if spec.gui:
+            raise WalkctlError("--gui is PyBullet's; the MuJoCo world runs headless")
+        text = Path(spec.urdf_path).read_text()
+        if spec.added_mass or spec.link_length:
+            text = apply_model_errors(text, spec.added_mass or {}, spec.link_length or {})
+        self._urdf_text = text
+        self.model, self.height_grid = build_model(spec, text)
+        self.data = mujoco.MjData(self.model)
+        self._index(joint_names)
+        self._pushes = tuple(spec.pushes)
+        for push in self._pushes:
+            if push.link not in self._body_of_link:
+                raise WalkctlError(f"perturbations.pushes: no link {push.link!r}; links are {sorted(self.link_names)}")
+        self._push_bodies: set[int] = set()
+        self._kinematics_step = -1
+        mujoco.mj_forward(self.model, self.data)
+        self._kinematics_step = 0
+
+    # --- building ------------------------------------------------------------------------------
+
+    def _index(self, joint_names: Sequence[str]) -> None:
+        m = self.model
+        # links: every body but the world, in MuJoCo's (depth-first, URDF) order, which is
+        # PyBullet's link order (base first)
+        self.link_names = [mujoco.mj_id2name(m, _BODY, b) for b in range(1, m.nbody)]
+        self._body_ids = np.arange(1, m.nbody)
+        self._body_of_link = {name: int(b) for name, b in zip(self.link_names, self._body_ids, strict=True)}
+        self._pelvis = self._body_of_link["pelvis"]
+        by_name = {}
+        for j in range(m.njnt):
+            if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
+                by_name[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] = j
+        missing = sorted(set(joint_names) - set(by_name))
+        if missing:
+            raise WalkctlError(f"the simulated robot lacks joints {missing}")
+        self.joint_names = list(joint_names)
+        joints = [by_name[n] for n in self.joint_names]
+        self._qpos_idx = np.array([m.jnt_qposadr[j] for j in joints])
+        self._qvel_idx = np.array([m.jnt_dofadr[j] for j in joints])
+        actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a): a for a in range(m.nu)}
+        self._ctrl_idx = np.array([actuators[n] for n in self.joint_names])
+        limits = _urdf_effort_limits(self._urdf_text)
+        self.effort_limit_by_name = {n: limits[n] for n in by_name}
+        self.effort_limit = np.array([limits[n] for n in self.joint_names])
+        self._neg_effort_limit = -self.effort_limit
+        self._ground_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+        self._foot_bodies = {self._body_of_link[n]: n for n in FOOT_LINKS}
+        servo = self.spec.servo_gains or {}
+        self._servo_mask = np.array([n in servo for n in self.joint_names])
+        self._any_servo = bool(self._servo_mask.any())
+        self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
+        self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
+        self._servo_target = np.zeros(len(self.joint_names))
+        self._servo_buffers = (np.empty(len(self.joint_names)), np.empty(len(self.joint_names)))
+        self._sole_corners = {n: self._sole_corners_in_foot(n) for n in FOOT_LINKS}
+        self._force6 = np.zeros(6)
+
+    def _sole_corners_in_foot(self, link: str) -> np.ndarray:
+        """The 4 bottom corners (4, 3) of a foot's collision box, in the foot link frame."""
+        root = ET.fromstring(self._urdf_text)
+        col = root.find(f"link[@name='{link}']/collision")
+        center = np.array([float(x) for x in col.find("origin").get("xyz").split()])
+        half = np.array([float(x) for x in col.find("geometry/box").get("size").split()]) / 2
+        return np.array([center + [sx * half[0], sy * half[1], -half[2]] for sx in (-1, 1) for sy in (-1, 1)])
+
+    def reset(
+        self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0005
+    ) -> None:
+        """Place the robot (before the first step only): joints at ``joint_positions``, the
+        pelvis link frame upright above ``base_xy``, the lowest sole corner ``clearance``
+        above the ground under it. Zero velocity. (The only ``qpos``/``qvel`` writes.)"""
+        if self.step_count:
+            raise WalkctlError("World.reset is only allowed before the first step (honest physics)")
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[0:7] = (base_xy[0], base_xy[1], 2.0, 1.0, 0.0, 0.0, 0.0)
+        d.qpos[self._qpos_idx] = joint_positions
+        mujoco.mj_kinematics(m, d)
+        lift = -math.inf
+        for link in FOOT_LINKS:
+            b = self._body_of_link[link]
+            corners = d.xpos[b] + self._sole_corners[link] @ d.xmat[b].reshape(3, 3).T
+            lift = max(lift, max(self.ground_height(c[0], c[1]) - c[2] for c in corners))
+        d.qpos[2] += lift + clearance
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        self._kinematics_step = self.step_count
+        self._servo_target = np.asarray(joint_positions, float).copy()
+
+    # --- the loop ------------------------------------------------------------------------------
+
+    def ground_height(self, x: float, y: float) -> float:
+        return 0.0 if self.height_grid is None else self.height_grid.height_at(x, y)
+
+    def _kinematics(self) -> mujoco.MjData:
+        """``mj_step`` leaves ``xpos``/``xquat`` at the state *before* its integration: bring
+        the link placements to the current ``qpos`` (once per step, when asked)."""
+        if self._kinematics_step != self.step_count:
+            mujoco.mj_kinematics(self.model, self.data)
+            self._kinematics_step = self.step_count
+        return self.data
+
+    def observe(self) -> Observation:
+        """True state (sensor noise and delay are added by the caller), in PyBullet's frames:
+        pelvis link frame pose, its origin's linear velocity and its angular velocity in world."""
+        d = self.data
+        qpos, qvel = d.qpos, d.qvel
+        w, x, y, z = qpos[3:7].tolist()
+        quat = np.array((x, y, z, w))
+        # angular velocity: body frame -> world (R(q) omega_body)
+        ox, oy, oz = qvel[3:6].tolist()
+        tx, ty, tz = 2 * (y * oz - z * oy), 2 * (z * ox - x * oz), 2 * (x * oy - y * ox)  # t = 2 u x v
+        omega = np.array(
+            (ox + w * tx + (y * tz - z * ty), oy + w * ty + (z * tx - x * tz), oz + w * tz + (x * ty - y * tx))
+        )
+        return Observation(
+            self.time,
+            qpos[self._qpos_idx],
+            qvel[self._qvel_idx],
+            qpos[0:3].copy(),
+            quat,
+            qvel[0:3].copy(),
+            omega,
+        )
+
+    def step(self, commanded_torques: np.ndarray) -> np.ndarray:
+        """Apply torques (joint order of the world) for one timestep and step. The on-board
+        servos add their PD on the upper body; noise is added; the sum is clipped to the URDF
+        effort limits. Returns the torques applied [N m]."""
+        m, d = self.model, self.data
+        tau = np.array(commanded_torques, float)
+        if self._any_servo:
+            # tau += mask (kp (q* - q) - kd v), as the PyBullet world (same joint state: now)
+            servo, damping = self._servo_buffers
+            np.subtract(self._servo_target, d.qpos[self._qpos_idx], out=servo)
+            servo *= self._servo_kp
+            np.multiply(self._servo_kd, d.qvel[self._qvel_idx], out=damping)
+            servo -= damping
+            servo *= self._servo_mask
+            tau += servo
+        if self.spec.torque_noise_nm > 0:
+            tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
+        np.maximum(tau, self._neg_effort_limit, out=tau)  # = np.clip
+        np.minimum(tau, self.effort_limit, out=tau)
+        d.ctrl[self._ctrl_idx] = tau
+        if self._pushes:
+            # a push acts for its window only: clear last step's, write the active ones (at the
+            # link's centre of mass, in world coordinates, as PyBullet's applyExternalForce)
+            for b in self._push_bodies:
+                d.xfrc_applied[b] = 0.0
+            self._push_bodies = set()
+            for push in active_pushes(self._pushes, self.time):
+                b = self._body_of_link[push.link]
+                d.xfrc_applied[b, 0:3] += push.force_in_world
+                self._push_bodies.add(b)
+        mujoco.mj_step(m, d)
+        self.step_count += 1
+        self.time = self.step_count * self.dt
+        return tau
+
+    def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(application point, force) of the pushes acting now (for the recording)."""
+        out = []
+        for push in active_pushes(self._pushes, self.time) if self._pushes else ():
+            d = self._kinematics()
+            out.append((d.xipos[self._body_of_link[push.link]].copy(), np.array(push.force_in_world, float)))
+        return out
+
+    def _ground_contacts(self):
+        """(contact index, robot body) of the last step's robot-ground contacts."""
+        m, d = self.model, self.data
+        ground = self._ground_geom
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if g1 == ground:
+                yield i, int(m.geom_bodyid[g2])
+            elif g2 == ground:
+                yield i, int(m.geom_bodyid[g1])
+
+    def non_foot_ground_contacts(self) -> list[str]:
+        """Names of robot links other than the feet touching the ground now."""
+        names = {b for _, b in self._ground_contacts() if b not in self._foot_bodies}
+        return sorted(self.link_names[b - 1] for b in names)
+
+    def foot_contact_forces(self) -> dict[str, float]:
+        """Total normal force [N] of each foot on the ground (the last step's contact solve)."""
+        out = dict.fromkeys(FOOT_LINKS, 0.0)
+        for i, b in self._ground_contacts():
+            name = self._foot_bodies.get(b)
+            if name is not None:
+                mujoco.mj_contactForce(self.model, self.data, i, self._force6)
+                out[name] += float(self._force6[0])  # contact frame: x is the normal
+        return out
+
+    def link_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """URDF link frame positions (L, 3) and quaternions xyzw (L, 4), in ``link_names`` order."""
+        d = self._kinematics()
+        positions = d.xpos[1:].copy()
+        quaternions = d.xquat[1:][:, [1, 2, 3, 0]]
+        return positions, quaternions
+
+    def link_world_position(self, link: str) -> np.ndarray:
+        return self._kinematics().xpos[self._body_of_link[link]].copy()
+
+    def link_z_axis_in_world_z(self, link: str) -> float:
+        """The world z component of the link frame's z axis (the cosine of its tilt)."""
+        return float(self._kinematics().xmat[self._body_of_link[link], 8])
+
+    def link_world_rotation(self, link: str) -> np.ndarray:
+        return self._kinematics().xmat[self._body_of_link[link]].reshape(3, 3).copy()
+
+    def close(self) -> None:
+        """Nothing to release but memory (MuJoCo has no server); kept for the protocol."""
+
+    def __enter__(self) -> MujocoWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
