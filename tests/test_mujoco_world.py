@@ -204,6 +204,8 @@ def test_push_changes_momentum_by_impulse(model: RobotModel, engine: str) -> Non
             world.step(np.zeros(len(model.joint_names)))
             active = world.push_arrows()
             assert bool(active) == push.active(world.time)
+            if engine == "mujoco":  # the step just taken had a force iff it was in the window
+                assert world.data.xfrc_applied.any() == push.active(world.time - world.dt)
             if active:
                 np.testing.assert_allclose(active[0][1], push.force_in_world)
                 np.testing.assert_allclose(active[0][0], _link_com(world, "utorso"), atol=1e-9)
@@ -221,8 +223,11 @@ def _link_com(world, link: str) -> np.ndarray:
 
 
 def test_torque_clip_and_servo_as_pybullet(model: RobotModel) -> None:
-    """Torques beyond the effort limits are clipped; the servo adds the same PD as PyBullet's."""
-    spec = WorldSpec(urdf_path=model.urdf_path, servo_gains=upper_body_servo_gains(model.joint_names))
+    """Torques beyond the effort limits are clipped; the servo and the torque noise (same seed,
+    same stream) add the same as PyBullet's."""
+    spec = WorldSpec(
+        urdf_path=model.urdf_path, servo_gains=upper_body_servo_gains(model.joint_names), torque_noise_nm=3.0, seed=7
+    )
     q0 = model.standing_configuration()
     command = np.random.default_rng(0).normal(0.0, 2000.0, len(model.joint_names))
     applied = {}

@@ -107,7 +107,13 @@ def build_model(spec: WorldSpec, urdf_text: str) -> tuple[mujoco.MjModel, Height
 
 def _add_ground(ms: mujoco.MjSpec, spec: WorldSpec, mu: float) -> HeightGrid | None:
     """A plane for flat ground; else a height field with the PyBullet surface's grid: the same
-    vertices (``terrain.py``'s heights), each cell split into two triangles."""
+    vertices (``terrain.py``'s heights), each cell split into two triangles.
+
+    Known limit (docs/engines.md): MuJoCo collides a box with each triangle as a prism, so a
+    sole corner that sinks ~1.7 mm near a cell diagonal can get a contact on the prism's side
+    wall (a horizontal normal, forces up to ~160 x the weight measured), and a foot touches
+    ~10 x as many contacts as on a plane. Walking on these surfaces is less robust here than in
+    PyBullet; the contact parameters are kept the same as on flat ground."""
     t = spec.terrain
     if t.kind == "flat":
         geom = ms.worldbody.add_geom(
