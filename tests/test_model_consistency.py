@@ -10,7 +10,8 @@ from conftest import random_joint_positions, random_quaternion_xyzw
 from walkctl.robot.model import SIDE_PREFIX, SIDES, SOLE_CENTER_IN_FOOT, RobotModel, state_from_observation
 from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim._pybullet import quiet_stdout
-from walkctl.sim.world import World, WorldSpec
+from walkctl.sim.base import WorldSpec
+from walkctl.sim.world import World
 
 RTOL = 1e-6
 

@@ -13,12 +13,13 @@ from conftest import random_joint_positions, random_quaternion_xyzw
 from walkctl import WalkctlError
 from walkctl.robot.model import SIDE_PREFIX, SIDES, SOLE_CENTER_IN_FOOT, RobotModel, state_from_observation
 from walkctl.sim._pybullet import pybullet as p
+from walkctl.sim.base import TerrainSpec, WorldSpec
 from walkctl.sim.base import World as WorldProtocol
-from walkctl.sim.base import make_world
+from walkctl.sim.engines import make_world
 from walkctl.sim.mujoco_world import MujocoWorld
 from walkctl.sim.perturbations import Push
 from walkctl.sim.servo import upper_body_servo_gains
-from walkctl.sim.world import TerrainSpec, World, WorldSpec
+from walkctl.sim.world import World
 
 RTOL = 1e-9
 

@@ -11,9 +11,10 @@ import pytest
 from walkctl.robot.model import RobotModel, state_from_observation
 from walkctl.robot.state import Observation
 from walkctl.sim._pybullet import pybullet as p
+from walkctl.sim.base import TerrainSpec, WorldSpec
 from walkctl.sim.perturbations import DelayLine, Push, SensorNoise, apply_model_errors, delay_ticks
 from walkctl.sim.terrain import slope_profile
-from walkctl.sim.world import TerrainSpec, World, WorldSpec
+from walkctl.sim.world import World
 
 
 def _world(model: RobotModel, **kwargs) -> World:

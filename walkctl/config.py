@@ -86,6 +86,7 @@ Terrain = Annotated[FlatTerrain | RoughTerrain | SlopeTerrain, Field(discriminat
 
 
 class WorldConfig(_Frozen):
+    engine: Literal["pybullet", "mujoco"] = "pybullet"
     timestep: float = 0.001
     friction: float = Field(default=1.0, gt=0.0, le=1.5, description="ground friction coefficient")
     terrain: Terrain = FlatTerrain()

@@ -15,9 +15,9 @@ from walkctl.config import Experiment
 from walkctl.control.types import ControlOutput
 from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
 from walkctl.robot.state import Observation
+from walkctl.sim.base import TerrainSpec, World, WorldSpec
 from walkctl.sim.perturbations import DelayLine, Push, SensorNoise, delay_ticks
 from walkctl.sim.servo import upper_body_servo_gains
-from walkctl.sim.world import TerrainSpec, World, WorldSpec
 
 #: The spec's fall criteria.
 FALL_PELVIS_HEIGHT = 0.55  # [m] above the ground under it
@@ -78,6 +78,7 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
     pushes = tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes)
     return WorldSpec(
         urdf_path=model.urdf_path,
+        engine=exp.world.engine,
         timestep=exp.world.timestep,
         friction=exp.world.friction,
         terrain=terrain,
@@ -96,6 +97,7 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
 @dataclass
 class Summary:
     experiment: str
+    engine: str = "pybullet"
     fell: bool = False
     fall_time: float | None = None
     fall_reason: str | None = None
@@ -162,7 +164,7 @@ class ClosedLoop:
         last half); then :meth:`step` advances it."""
         exp, world = self.exp, self.world
         self.n_ticks = int(round(duration / world.dt))
-        self._summary = Summary(experiment=exp.name)
+        self._summary = Summary(experiment=exp.name, engine=exp.world.engine)
         self._tick, self._mpc, self._wbc = TimingStats(), TimingStats(), TimingStats()
         self._max_ratio = 0.0
         self._start_xy = world.observe().position_base_in_world[:2].copy()

@@ -55,7 +55,7 @@ class Session:
         from walkctl.control.controller import build_controller
         from walkctl.experiment import ClosedLoop, world_spec
         from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel, urdf_path
-        from walkctl.sim.world import World
+        from walkctl.sim.engines import make_world
 
         self.exp = exp
         self.recording = Path(recording) if recording is not None else None
@@ -64,7 +64,7 @@ class Session:
         self._closed = False
         self.model = model = RobotModel(urdf_path(exp.robot.model))
         nominal_q = model.standing_configuration()
-        self.world = world = World(world_spec(exp, model, gui=gui), model.joint_names)
+        self.world = world = make_world(world_spec(exp, model, gui=gui), model.joint_names)
         try:
             world.reset(nominal_q[7:], base_xy=(float(nominal_q[0]), float(nominal_q[1])))
             controller = build_controller(model, exp.controller.to_params(), exp.world.friction, exp.world.timestep)

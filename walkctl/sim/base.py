@@ -5,26 +5,62 @@ Two implementations: :class:`walkctl.sim.world.World` (PyBullet, the default) an
 built with, clip them to the URDF effort limits, hold the upper body with the same servo PD,
 apply the scheduled pushes for their windows only, and report the same
 :class:`~walkctl.robot.state.Observation` (pelvis link frame; velocities in the world frame).
-MuJoCo is imported only when it is asked for. (``WorldSpec`` still lives in ``sim/world.py``,
-so importing it loads PyBullet too; moving the spec here would decouple the two.)
+MuJoCo is imported only when it is asked for. ``WorldSpec`` (what a world is built from)
+lives here, so neither engine loads the other; ``walkctl.sim.engines.make_world`` picks one.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from walkctl import WalkctlError
 from walkctl.robot.state import Observation
+from walkctl.sim.perturbations import Push
 from walkctl.sim.terrain import HeightGrid
-
-if TYPE_CHECKING:
-    from walkctl.sim.world import WorldSpec
 
 #: ``world.engine`` values, the default first.
 ENGINES = ("pybullet", "mujoco")
+
+#: Links whose ground contact is normal; any other link touching the ground is a fall.
+FOOT_LINKS = ("l_foot", "r_foot")
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    kind: str = "flat"  # flat | rough | slope
+    amplitude: float = 0.0
+    wavelength: float = 1.0
+    seed: int = 0
+    start: float = 0.0
+    increment: float = 0.0
+    every: float = 1.0
+    max: float = 0.0
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """Everything the world needs, already validated (built from the experiment file)."""
+
+    urdf_path: Path
+    timestep: float = 0.001
+    friction: float = 1.0
+    terrain: TerrainSpec = TerrainSpec()
+    extent_x: tuple[float, float] = (-5.0, 40.0)  # terrain area [m] for rough / slope ground
+    extent_y: tuple[float, float] = (-5.0, 5.0)
+    added_mass: Mapping[str, float] | None = None
+    link_length: Mapping[str, float] | None = None
+    pushes: Sequence[Push] = ()
+    torque_noise_nm: float = 0.0
+    seed: int = 0
+    #: Joints held by the on-board PD servo (upper body, as the paper): name -> (kp, kd).
+    servo_gains: Mapping[str, tuple[float, float]] | None = None
+    gui: bool = False
+    #: The physics engine (``walkctl.sim.engines.make_world``): "pybullet" (this module) or "mujoco".
+    engine: str = "pybullet"
 
 
 @runtime_checkable
@@ -84,17 +120,3 @@ class World(Protocol):
     def __enter__(self) -> World: ...
 
     def __exit__(self, *exc: object) -> None: ...
-
-
-def make_world(spec: WorldSpec, joint_names: Sequence[str]) -> World:
-    """The world of ``spec.engine``: ``"pybullet"`` (default) or ``"mujoco"``."""
-    engine = getattr(spec, "engine", "pybullet")
-    if engine == "pybullet":
-        from walkctl.sim.world import World as PybulletWorld
-
-        return PybulletWorld(spec, joint_names)
-    if engine == "mujoco":
-        from walkctl.sim.mujoco_world import MujocoWorld
-
-        return MujocoWorld(spec, joint_names)
-    raise WalkctlError(f"world.engine: expected one of {', '.join(ENGINES)}, got {engine!r}")

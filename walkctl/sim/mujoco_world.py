@@ -35,9 +35,9 @@ import numpy as np
 from walkctl import WalkctlError
 from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
-from walkctl.sim.perturbations import active_pushes, apply_model_errors
+from walkctl.sim.base import FOOT_LINKS, WorldSpec
+from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
-from walkctl.sim.world import FOOT_LINKS, WorldSpec
 
 #: friction coefficient above which a run is not honest (the reference's foot mu is 1.5)
 MAX_FRICTION = 1.5
@@ -316,6 +316,12 @@ class MujocoWorld:
         self.step_count += 1
         self.time = self.step_count * self.dt
         return tau
+
+    def add_push(self, push: Push) -> None:
+        """Schedule one more push, applied by :meth:`step` like the spec's pushes."""
+        if push.link not in self._body_of_link:
+            raise WalkctlError(f"push: no link {push.link!r}; links are {sorted(self.link_names)}")
+        self._pushes = (*self._pushes, push)
 
     def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """(application point, force) of the pushes acting now (for the recording)."""

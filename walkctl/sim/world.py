@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import math
 import tempfile
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,46 +19,11 @@ from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
 from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim._pybullet import quiet_stdout
+from walkctl.sim.base import FOOT_LINKS, WorldSpec
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 
-#: Links whose ground contact is normal; any other link touching the ground is a fall.
-FOOT_LINKS = ("l_foot", "r_foot")
 _ORIGIN = (0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class TerrainSpec:
-    kind: str = "flat"  # flat | rough | slope
-    amplitude: float = 0.0
-    wavelength: float = 1.0
-    seed: int = 0
-    start: float = 0.0
-    increment: float = 0.0
-    every: float = 1.0
-    max: float = 0.0
-
-
-@dataclass(frozen=True)
-class WorldSpec:
-    """Everything the world needs, already validated (built from the experiment file)."""
-
-    urdf_path: Path
-    timestep: float = 0.001
-    friction: float = 1.0
-    terrain: TerrainSpec = TerrainSpec()
-    extent_x: tuple[float, float] = (-5.0, 40.0)  # terrain area [m] for rough / slope ground
-    extent_y: tuple[float, float] = (-5.0, 5.0)
-    added_mass: Mapping[str, float] | None = None
-    link_length: Mapping[str, float] | None = None
-    pushes: Sequence[Push] = ()
-    torque_noise_nm: float = 0.0
-    seed: int = 0
-    #: Joints held by the on-board PD servo (upper body, as the paper): name -> (kp, kd).
-    servo_gains: Mapping[str, tuple[float, float]] | None = None
-    gui: bool = False
-    #: The physics engine (``walkctl.sim.base.make_world``): "pybullet" (this module) or "mujoco".
-    engine: str = "pybullet"
 
 
 def _quat_to_matrix(quat_xyzw: Sequence[float]) -> np.ndarray:

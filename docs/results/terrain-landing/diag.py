@@ -12,7 +12,8 @@ from walkctl.config import load_experiment
 from walkctl.control.controller import build_controller
 from walkctl.experiment import detect_fall, world_spec
 from walkctl.robot.model import SIDES, RobotModel, urdf_path
-from walkctl.sim.world import FOOT_LINKS, World
+from walkctl.sim.base import FOOT_LINKS
+from walkctl.sim.world import World
 
 exp_path = sys.argv[1]
 out = sys.argv[2]
