@@ -1,9 +1,12 @@
 """Cost of the Rerun recorder per 1 kHz tick, file size per simulated second, and memory over a long run.
 
-    python benchmarks/bench_recorder.py [--seconds 10] [--flush-every 100 250 1000] [--memory-seconds 60]
+    python benchmarks/bench_recorder.py [--seconds 10] [--flush-every 100 1000 5000] [--memory-seconds 60]
 
 Samples are built before timing, so the figures are the recorder's alone. "wall" is the time spent
-in the calling thread (what the control loop pays); "cpu" adds Rerun's encoder/writer threads.
+in the calling thread (what the control loop pays); "thread" is that thread's CPU time (the same less
+waiting for a core: steadier on a busy machine); "cpu" adds Rerun's encoder/writer threads.
+The memory runs show RSS against simulated time with the file footer (the file sink keeps ~2 kB per
+chunk until close) at the recorder's default flush_every and at 1000 and 100, and without the footer.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from walkctl.record.rerun import RerunRecorder
+from walkctl.record.rerun import DEFAULT_FLUSH_EVERY, RerunRecorder
 from walkctl.record.sample import TickSample
 from walkctl.record.urdf_shapes import load_link_names, load_link_shapes
 
@@ -57,8 +60,9 @@ def synthetic_samples(n_ticks: int, n_links: int, seed: int = 0) -> list[TickSam
 
 def run(
     path: Path, samples: list[TickSample], n_ticks: int, flush_every: int, write_footer: bool = True
-) -> tuple[float, float, list[float]]:
-    """Record n_ticks (cycling through samples, times shifted): wall and CPU [s], RSS [MB] every 10 sim s."""
+) -> tuple[float, float, float, list[float]]:
+    """Record n_ticks (cycling through samples, times shifted): wall, thread CPU and process CPU [s], RSS [MB]
+    every 10 sim s."""
     link_names = load_link_names(URDF)
     recorder = RerunRecorder(
         path,
@@ -73,7 +77,7 @@ def run(
     recorder.log_terrain(np.array([[-5, -5, 0], [50, -5, 0], [50, 5, 0], [-5, 5, 0]]), np.array([[0, 1, 2], [0, 2, 3]]))
     period_s = len(samples) * DT_S
     rss_mb = [current_rss_mb()]
-    wall0, cpu0 = time.perf_counter(), time.process_time()
+    wall0, thread0, cpu0 = time.perf_counter(), time.thread_time(), time.process_time()
     for k in range(n_ticks):
         sample = samples[k % len(samples)]
         sample.time = (k // len(samples)) * period_s + (k % len(samples)) * DT_S
@@ -83,7 +87,7 @@ def run(
         if k % 10_000 == 9_999:
             rss_mb.append(current_rss_mb())
     recorder.close()
-    return time.perf_counter() - wall0, time.process_time() - cpu0, rss_mb
+    return time.perf_counter() - wall0, time.thread_time() - thread0, time.process_time() - cpu0, rss_mb
 
 
 def current_rss_mb() -> float:
@@ -94,7 +98,7 @@ def current_rss_mb() -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per timing run")
-    parser.add_argument("--flush-every", type=int, nargs="+", default=[100, 250, 1000])
+    parser.add_argument("--flush-every", type=int, nargs="+", default=[100, 1000, DEFAULT_FLUSH_EVERY])
     parser.add_argument("--memory-seconds", type=float, default=60.0, help="0 to skip the memory run")
     args = parser.parse_args()
 
@@ -102,18 +106,22 @@ def main() -> None:
     samples = synthetic_samples(n_ticks, len(load_link_names(URDF)))
     with tempfile.TemporaryDirectory() as tmp:
         print(f"{args.seconds:g} s of 1 kHz ticks, {len(load_link_names(URDF))} links, poses every 10 ticks")
-        print(f"{'flush_every':>11} {'wall us/tick':>13} {'cpu us/tick':>12} {'MB per sim s':>13}")
+        print(
+            f"{'flush_every':>11} {'wall us/tick':>13} {'thread us/tick':>15} {'cpu us/tick':>12} {'MB per sim s':>13}"
+        )
         for flush_every in args.flush_every:
             path = Path(tmp) / f"bench_{flush_every}.rrd"
-            wall_s, cpu_s, _ = run(path, samples, n_ticks, flush_every)
+            wall_s, thread_s, cpu_s, _ = run(path, samples, n_ticks, flush_every)
             mb_per_s = path.stat().st_size / 1e6 / args.seconds
-            print(f"{flush_every:>11} {1e6 * wall_s / n_ticks:>13.1f} {1e6 * cpu_s / n_ticks:>12.1f} {mb_per_s:>13.3f}")
+            us = [f"{1e6 * t / n_ticks:>{w}.1f}" for t, w in ((wall_s, 13), (thread_s, 15), (cpu_s, 12))]
+            print(f"{flush_every:>11} {' '.join(us)} {mb_per_s:>13.3f}")
 
         long_ticks = int(round(args.memory_seconds / DT_S))
-        for write_footer in (True, False) if long_ticks else ():  # flat memory: RSS must not follow sim time
-            _, _, rss_mb = run(Path(tmp) / "memory.rrd", samples, long_ticks, 100, write_footer)
+        memory_runs = [(DEFAULT_FLUSH_EVERY, True), (1000, True), (100, True), (DEFAULT_FLUSH_EVERY, False)]
+        for flush_every, write_footer in memory_runs if long_ticks else ():  # flat: RSS must not follow sim time
+            *_, rss_mb = run(Path(tmp) / "memory.rrd", samples, long_ticks, flush_every, write_footer)
             trace = " ".join(f"{mb:.0f}" for mb in rss_mb)
-            print(f"RSS [MB] every 10 sim s, flush_every=100, write_footer={write_footer}: {trace}")
+            print(f"RSS [MB] every 10 sim s, flush_every={flush_every}, write_footer={write_footer}: {trace}")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import warnings
 import xml.etree.ElementTree as ET
 from collections import Counter
 from collections.abc import Iterator
@@ -247,6 +248,96 @@ def test_swing_arc_appears_and_clears(recording: tuple[Path, list[str], dict[str
     strips = column_values(path, "/world/swing", "LineStrips3D:strips")
     assert any(len(s) == 1 and len(s[0]) == 12 for s in strips)
     assert any(len(s) == 0 for s in strips)  # double support: cleared
+
+
+def read_all(path: Path) -> list[warnings.WarningMessage]:
+    """Read every chunk of ``path`` and open it as a LazyStore (needs the footer); the warnings raised."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        reader = RrdReader(path)
+        assert sum(1 for _ in reader.stream()) > 0
+        reader.blueprints()
+        try:
+            reader.store()  # raises on a legacy file (no footer/manifest)
+        except RuntimeError as error:
+            warnings.warn(f"store(): {error}", RuntimeWarning, stacklevel=1)
+    return caught
+
+
+def test_file_has_footer_and_reads_without_warning(recording: tuple[Path, list[str], dict[str, int]]) -> None:
+    """Rerun 0.41 warns "RRD file has no footer/manifest ... legacy format" (a RerunWarning) on a file
+    without the footer; the recorder writes it by default, so reading gives no warning at all."""
+    path, _, _ = recording
+    caught = read_all(path)
+    assert [f"{w.category.__name__}: {w.message}" for w in caught] == []
+    assert len(RrdReader(path).store()) > 0  # the manifest lists the chunks
+
+
+def test_no_footer_file_warns(tmp_path: Path) -> None:
+    """The check above sees the legacy-format warning when there is one (write_footer=False)."""
+    path = tmp_path / "legacy.rrd"
+    link_names = load_link_names(URDF)
+    with RerunRecorder(
+        path,
+        link_names=link_names,
+        link_shapes=[],
+        leg_joint_names=LEG_JOINTS,
+        experiment_name="legacy",
+        write_footer=False,
+    ) as recorder:
+        synthetic_run(recorder, link_names, 20)
+    messages = [str(w.message) for w in read_all(path)]
+    assert any("no footer" in m and "legacy format" in m for m in messages), messages
+
+
+def test_one_chunk_per_entity_per_flush(tmp_path: Path) -> None:
+    """The footer's manifest holds ~2 kB per chunk until close: after the static data, each flush makes
+    one chunk per entity (touchdowns, events and the trail included), however many rows it holds."""
+    path = tmp_path / "chunks.rrd"
+    link_names = load_link_names(URDF)
+    flush_every, n_ticks = 1000, 2500  # three flushes, the last one partial
+    with RerunRecorder(
+        path,
+        link_names=link_names,
+        link_shapes=[],
+        leg_joint_names=LEG_JOINTS,
+        experiment_name="chunks",
+        flush_every=flush_every,
+    ) as recorder:
+        synthetic_run(recorder, link_names, n_ticks)
+    temporal = Counter(chunk.entity_path for chunk in RrdReader(path).stream() if not chunk.is_static)
+    n_flushes = -(-n_ticks // flush_every)
+    assert max(temporal.values()) <= n_flushes, temporal
+    assert temporal["/plots/com_velocity/x"] == temporal["/world/robot"] == n_flushes
+    assert temporal["/events"] <= n_flushes and temporal["/world/footsteps/actual"] <= n_flushes
+    assert temporal["/world/com/trail"] == n_flushes
+
+
+def test_com_trail_every_tenth_pose(recording: tuple[Path, list[str], dict[str, int]]) -> None:
+    """A trail strip every 10 pose ticks (0.1 s) and one at the last pose; each covers the last 2 s."""
+    path, _, _ = recording
+    t_ns = np.array(column_values(path, "/world/com/trail", "sim_time"), dtype="timedelta64[ns]").astype(int)
+    strips = column_values(path, "/world/com/trail", "LineStrips3D:strips")
+    last_pose_ns = (N_TICKS - 1) // POSE_EVERY * POSE_EVERY * 1_000_000
+    expected = sorted({*range(0, N_TICKS * 1_000_000, POSE_EVERY * 10 * 1_000_000), last_pose_ns})
+    assert sorted(t_ns) == expected
+    last = np.array(strips[int(np.argmax(t_ns))][0])
+    np.testing.assert_allclose(last[-1], [0.3 * last_pose_ns * 1e-9, 0.0, 1.0], atol=1e-6)
+    first_s = last[0, 0] / 0.3  # the synthetic CoM moves at 0.3 m/s: x gives the time of the oldest point
+    assert 2.0 - 2 * POSE_EVERY * DT_S < last_pose_ns * 1e-9 - first_s <= 2.0 + 1e-6  # ~2 s of trail
+
+
+def test_touchdown_boxes_keep_every_sole(recording: tuple[Path, list[str], dict[str, int]]) -> None:
+    """Each touchdown row holds all soles so far, coloured by side; the sole box has the model's foot size."""
+    path, _, counts = recording
+    centers = column_values(path, "/world/footsteps/actual", "Boxes3D:centers")
+    colors = column_values(path, "/world/footsteps/actual", "Boxes3D:colors")
+    assert [len(c) for c in centers] == list(range(1, counts["touchdowns"] + 1))
+    np.testing.assert_allclose(centers[-1][-1], [0.3 * 2.0, 0.125, 0.005], atol=1e-6)  # the 4th, at 2.0 s (left)
+    assert len(set(colors[-1])) == 2  # both sides
+    static = [c for c in RrdReader(path).stream() if c.is_static and c.entity_path == "/world/footsteps/actual"]
+    half_sizes = static[0].to_record_batch().column("Boxes3D:half_sizes").to_pylist()[0][0]
+    np.testing.assert_allclose(half_sizes, [0.13, 0.0624435, 0.005], rtol=1e-6)
 
 
 def test_blueprint_stored(recording: tuple[Path, list[str], dict[str, int]]) -> None:

@@ -3,8 +3,17 @@
 Per-entity ``rr.log`` costs 30-60 us, so nothing here calls it per tick: ``log()`` copies the sample
 into preallocated NumPy buffers and every ``flush_every`` ticks each entity gets one chunk (the scalars
 as one Arrow record batch, the rest with ``send_columns``). Scalars are kept at the tick rate, link
-poses (and the CoM, plan, swing arc, push) every ``pose_every`` ticks; ``rr.log`` only for rare events.
+poses (and the CoM, plan, swing arc, push) every ``pose_every`` ticks, the CoM trail every
+``TRAIL_EVERY_POSES`` pose ticks; touchdowns and events are buffered too, so after the static
+geometry every chunk in the file is one flush of one entity. ``rr.log`` is used for static data only.
 Entity names follow the "Rerun recording" contract of the interface spec.
+
+The file ends with Rerun's footer (its chunk manifest, for random access; without it Rerun 0.41 reads
+the file as "legacy format"). The file sink keeps one manifest row per chunk in memory until close,
+and the row is dense: one entry per component column of the whole recording (~80 here), about 2 kB.
+Memory therefore grows with the number of chunks, not with the data: at the default ``flush_every``
+(5 s of 1 kHz ticks) a run makes ~6 chunks per simulated second, ~13 kB/s, 8 MB in 600 s
+(docs/recording.md has the measurements).
 """
 
 from __future__ import annotations
@@ -14,32 +23,32 @@ from pathlib import Path
 from types import TracebackType
 from typing import Protocol
 
-import os
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun.chunk import Chunk
 
-# Runs write without Rerun's footer (flat memory, see RerunRecorder); silence the file sink's
-# warning about it unless the user asked for Rust logs themselves.
-os.environ.setdefault("RUST_LOG", "warn,re_log_encoding=error")
-
-import numpy as np  # noqa: E402
-import pyarrow as pa  # noqa: E402
-import rerun as rr  # noqa: E402
-import rerun.blueprint as rrb  # noqa: E402
-from rerun.chunk import Chunk  # noqa: E402
-
-from walkctl.record.sample import LinkShape, TickSample  # noqa: E402
+from walkctl.record.sample import LinkShape, TickSample
+from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH
 
 TIMELINE = "sim_time"
 WORLD_FRAME = "tf#/"  # the implicit frame of the entity root; `world` is attached to it by identity
 
-FOOT_SIZE_M = np.array([0.26, 0.125, 0.01])  # sole box, full sizes [m]
+SOLE_DRAWN_THICKNESS_M = 0.01  # the sole boxes are drawn this thick (a drawing choice, not the model's)
+FOOT_SIZE_M = np.array([FOOT_LENGTH, FOOT_WIDTH, SOLE_DRAWN_THICKNESS_M])  # sole box, full sizes [m]
 # Footstep points (the MPC's P[i], touchdowns) are sole centres on the ground; the box lies on it.
 SOLE_BOX_CENTER_FROM_POINT_M = np.array([0.0, 0.0, 0.5 * FOOT_SIZE_M[2]])
 PUSH_ARROW_M_PER_N = 0.005
 COM_TRAIL_S = 2.0
+TRAIL_EVERY_POSES = 10  # one trail strip per 10 pose ticks (0.1 s at 1 kHz, pose_every=10)
+DEFAULT_FLUSH_EVERY = 5000  # ticks per chunk: 5 s at 1 kHz, ~6 chunks per simulated second
 MAX_TOUCHDOWNS = 512  # the newest ones are kept: a long run must not grow each touchdown log without bound
 _TRAIL_CAPACITY_TICK_RATE_HZ = 1000.0  # the trail ring is sized for this tick rate (shorter trail above it)
 
 SIDE_COLORS = {"left": (60, 120, 230, 255), "right": (230, 80, 60, 255)}
+_SIDE_INDEX = {side: i for i, side in enumerate(SIDE_COLORS)}
+_SIDE_COLOR_TABLE = np.array(list(SIDE_COLORS.values()), dtype=np.uint8)
 PLAN_COLOR = (80, 200, 120, 140)
 EVENT_LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")
 
@@ -84,9 +93,9 @@ class NullRecorder:
 class _RaggedRows:
     """Rows of a variable number of float32 points, each with a time; reused across flushes.
 
-    A row is kept on pose ticks while the item is present, and on every tick where it appears or
-    disappears (an empty row then clears it in the viewer). The point store only grows to the largest
-    plan/arc seen, never with run length.
+    With ``update``, a row is kept on pose ticks while the item is present, and on every tick where it
+    appears or disappears (an empty row then clears it in the viewer); ``append`` adds a row as is.
+    The stores only grow to the largest flush seen, never with run length.
     """
 
     def __init__(self, max_rows: int, width: int, points_per_row: int) -> None:
@@ -100,11 +109,15 @@ class _RaggedRows:
     def update(self, time_s: float, points: np.ndarray | None, on_pose_tick: bool) -> None:
         present = points is not None
         if (present and on_pose_tick) or present != self.was_present:
-            self._append(time_s, points)
+            self.append(time_s, points)
         self.was_present = present
 
-    def _append(self, time_s: float, points: np.ndarray | None) -> None:
+    def append(self, time_s: float, points: np.ndarray | None) -> None:
+        """One row at ``time_s`` (rows and points grow past their initial sizes if needed)."""
         k = 0 if points is None else len(points)
+        if self.n_rows == len(self.time_s):
+            self.time_s = np.concatenate([self.time_s, np.zeros_like(self.time_s)])
+            self.lengths = np.concatenate([self.lengths, np.zeros_like(self.lengths)])
         if self.n_points + k > len(self.points):
             grown = np.zeros((2 * (self.n_points + k), self.points.shape[1]), dtype=np.float32)
             grown[: self.n_points] = self.points[: self.n_points]
@@ -126,9 +139,10 @@ class RerunRecorder:
 
     Call ``log`` every tick; ``close`` (or the context manager) writes what is still buffered.
     ``link_names`` orders the rows of the samples' link arrays, ``leg_joint_names`` their torques.
-    ``write_footer=False`` keeps memory flat however long the run: with the footer (Rerun's default,
-    a chunk manifest for random access) the file sink holds ~1.6 kB per chunk until close, about
-    0.5 MB per simulated second at ``flush_every=100`` and a tenth of that at 1000.
+    Every ``flush_every`` ticks each entity gets one chunk; the file sink holds ~2 kB per chunk until
+    close (the footer's manifest), so keep chunks few: the default (5 s of ticks) costs ~13 kB per
+    simulated second, ``flush_every=1000`` five times that, 100 fifty times. ``write_footer=False``
+    (Rerun's legacy format, read with a warning) only for streams of unbounded length.
     """
 
     def __init__(
@@ -139,7 +153,7 @@ class RerunRecorder:
         link_shapes: list[LinkShape],
         leg_joint_names: list[str],
         experiment_name: str,
-        flush_every: int = 100,
+        flush_every: int = DEFAULT_FLUSH_EVERY,
         pose_every: int = 10,
         recording_id: str | None = None,
         write_footer: bool = True,
@@ -197,18 +211,28 @@ class RerunRecorder:
         self._trail_time_s = np.full(trail_capacity, -np.inf)
         self._trail_positions_in_world = np.zeros((trail_capacity, 3), dtype=np.float32)
         self._trail_next = 0
+        self._n_pose_ticks = 0  # pose ticks since the start; the trail's cadence follows it
+        self._last_trail_time_s: float | None = None
+        self._last_pose_time_s: float | None = None
 
         self._planned = _RaggedRows(flush_every, 3, 8)  # ankle ground projections [m]
         self._swing = _RaggedRows(flush_every, 3, 32)  # arc points [m]
         self._push = _RaggedRows(flush_every, 6, 1)  # arrow origin [m], arrow vector [m]
+        self._trail = _RaggedRows(max_pose_rows // TRAIL_EVERY_POSES + 2, 3, trail_capacity)  # CoM [m]
+        # Every touchdown row holds all kept soles: centre [m] and side index, as float32 (x, y, z, side).
+        self._touchdowns = _RaggedRows(8, 4, MAX_TOUCHDOWNS)
         self._ragged = {
             "world/footsteps/planned": (self._planned, _planned_footstep_columns),
-            "world/swing": (self._swing, _swing_arc_columns),
+            "world/swing": (self._swing, _strip_columns),
             "world/push": (self._push, _push_arrow_columns),
+            "world/com/trail": (self._trail, _strip_columns),
+            "world/footsteps/actual": (self._touchdowns, _touchdown_columns),
         }
+        self._event_time_s: list[float] = []
+        self._event_texts: list[str] = []
+        self._event_levels: list[str] = []
 
-        self._touchdown_centers = np.zeros((MAX_TOUCHDOWNS, 3), dtype=np.float32)
-        self._touchdown_colors = np.zeros((MAX_TOUCHDOWNS, 4), dtype=np.uint8)
+        self._touchdown_soles = np.zeros((MAX_TOUCHDOWNS, 4), dtype=np.float32)  # the kept ones, oldest first
         self._n_touchdowns = 0
 
         self._log_static(link_shapes)
@@ -256,6 +280,10 @@ class RerunRecorder:
             self._trail_time_s[j] = sample.time
             self._trail_positions_in_world[j] = sample.com_position_in_world
             self._trail_next = (j + 1) % len(self._trail_time_s)
+            if self._n_pose_ticks % TRAIL_EVERY_POSES == 0:
+                self._append_trail(sample.time)
+            self._n_pose_ticks += 1
+            self._last_pose_time_s = sample.time
         self._planned.update(sample.time, sample.planned_footsteps_in_world, on_pose_tick)
         self._swing.update(sample.time, sample.swing_arc_in_world, on_pose_tick)
         push = None
@@ -274,21 +302,13 @@ class RerunRecorder:
         if side not in SIDE_COLORS:
             raise ValueError(f"touchdown side must be one of {sorted(SIDE_COLORS)}, got {side!r}")
         if self._n_touchdowns == MAX_TOUCHDOWNS:  # keep the newest
-            self._touchdown_centers[:-1] = self._touchdown_centers[1:]
-            self._touchdown_colors[:-1] = self._touchdown_colors[1:]
+            self._touchdown_soles[:-1] = self._touchdown_soles[1:]
             self._n_touchdowns -= 1
         k = self._n_touchdowns
-        self._touchdown_centers[k] = np.asarray(position_in_world) + SOLE_BOX_CENTER_FROM_POINT_M
-        self._touchdown_colors[k] = SIDE_COLORS[side]
+        self._touchdown_soles[k, :3] = np.asarray(position_in_world) + SOLE_BOX_CENTER_FROM_POINT_M
+        self._touchdown_soles[k, 3] = _SIDE_INDEX[side]
         self._n_touchdowns += 1
-        self._rec.set_time(TIMELINE, duration=_nanos(time))
-        self._rec.log(
-            "world/footsteps/actual",
-            rr.Boxes3D(
-                centers=self._touchdown_centers[: k + 1].copy(),
-                colors=self._touchdown_colors[: k + 1].copy(),
-            ),
-        )
+        self._touchdowns.append(time, self._touchdown_soles[: k + 1])  # copied into the row store
         x, y, _ = np.asarray(position_in_world, dtype=float)
         self.event(time, f"touchdown {side} at x={x:.3f} m, y={y:.3f} m", level="DEBUG")
 
@@ -297,8 +317,9 @@ class RerunRecorder:
         self._check_open("event")
         if level not in EVENT_LEVELS:
             raise ValueError(f"event level must be one of {list(EVENT_LEVELS)}, got {level!r}")
-        self._rec.set_time(TIMELINE, duration=_nanos(time))
-        self._rec.log("events", rr.TextLog(text, level=level))
+        self._event_time_s.append(time)
+        self._event_texts.append(text)
+        self._event_levels.append(level)
 
     def close(self) -> None:
         """Send what is buffered and close the file; safe to call twice, and after a fall mid-chunk."""
@@ -306,10 +327,12 @@ class RerunRecorder:
             return
         self._closed = True
         try:
+            if self._last_pose_time_s is not None and self._last_pose_time_s != self._last_trail_time_s:
+                self._append_trail(self._last_pose_time_s)  # the trail up to the last pose (a fall, say)
             self._flush()
         finally:
             self._rec.flush()
-            self._rec.disconnect()  # writes the file footer
+            self._rec.disconnect()  # writes the footer (the chunk manifest) and closes the file
 
     def __enter__(self) -> RerunRecorder:
         return self
@@ -320,6 +343,13 @@ class RerunRecorder:
         self.close()
 
     # -- internals -------------------------------------------------------------------------------
+
+    def _append_trail(self, time_s: float) -> None:
+        """A trail row at ``time_s``: the last COM_TRAIL_S of decimated CoM positions, oldest first."""
+        order = np.roll(np.arange(len(self._trail_time_s)), -self._trail_next)
+        strip = self._trail_positions_in_world[order[self._trail_time_s[order] >= time_s - COM_TRAIL_S]]
+        self._trail.append(time_s, strip)
+        self._last_trail_time_s = time_s
 
     def _check_open(self, method: str) -> None:
         if self._closed:
@@ -357,6 +387,13 @@ class RerunRecorder:
                 lengths = rows.lengths[: rows.n_rows].copy()
                 self._rec.send_columns(path, indexes=times, columns=to_columns(points, lengths))
                 rows.clear()
+        if self._event_texts:
+            self._rec.send_columns(
+                "events",
+                indexes=[rr.TimeColumn(TIMELINE, duration=_nanos(np.array(self._event_time_s)))],
+                columns=rr.TextLog.columns(text=self._event_texts, level=self._event_levels),
+            )
+            self._event_time_s, self._event_texts, self._event_levels = [], [], []
         self._n_buffered = 0
         self._n_poses = 0
 
@@ -387,12 +424,6 @@ class RerunRecorder:
             indexes=[rr.TimeColumn(TIMELINE, duration=_nanos(self._pose_time_s[:m]))],
             columns=rr.Points3D.columns(positions=self._com_positions_in_world[:m].copy()),
         )
-        # The trail, once per flush: the last COM_TRAIL_S of decimated CoM positions, oldest first.
-        time_s = self._pose_time_s[m - 1]
-        order = np.roll(np.arange(len(self._trail_time_s)), -self._trail_next)
-        strip = self._trail_positions_in_world[order[self._trail_time_s[order] >= time_s - COM_TRAIL_S]]
-        self._rec.set_time(TIMELINE, duration=_nanos(time_s))
-        self._rec.log("world/com/trail", rr.LineStrips3D.from_fields(strips=strip))
 
 
 def _planned_footstep_columns(soles_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
@@ -400,11 +431,17 @@ def _planned_footstep_columns(soles_in_world: np.ndarray, lengths: np.ndarray) -
     return rr.Boxes3D.columns(centers=centers).partition(lengths)
 
 
-def _swing_arc_columns(points_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
-    """One strip per row; a row without an arc has no strip (clears it)."""
+def _strip_columns(points_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
+    """One strip per row (swing arc, CoM trail); a row without points has no strip (clears it)."""
     ends = np.cumsum(lengths)
     strips = [points_in_world[end - k : end] for k, end in zip(lengths, ends, strict=True) if k]
     return rr.LineStrips3D.columns(strips=strips).partition((lengths > 0).astype(np.int64))
+
+
+def _touchdown_columns(soles: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
+    """Each row: every kept sole box, coloured by side."""
+    colors = _SIDE_COLOR_TABLE[soles[:, 3].astype(np.intp)]
+    return rr.Boxes3D.columns(centers=soles[:, :3], colors=colors).partition(lengths)
 
 
 def _push_arrow_columns(origin_and_vector: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
