@@ -10,10 +10,10 @@ Entity names follow the "Rerun recording" contract of the interface spec.
 
 The file ends with Rerun's footer (its chunk manifest, for random access; without it Rerun 0.41 reads
 the file as "legacy format"). The file sink keeps one manifest row per chunk in memory until close,
-and the row is dense: one entry per component column of the whole recording (~80 here), about 2 kB.
-Memory therefore grows with the number of chunks, not with the data: at the default ``flush_every``
-(5 s of 1 kHz ticks) a run makes ~6 chunks per simulated second, ~13 kB/s, 8 MB in 600 s
-(docs/recording.md has the measurements).
+and the row is dense: one entry per component column of the whole recording (83 here); measured as
+RSS, 2-5 kB per chunk. Memory therefore grows with the number of chunks, not with the data: at the
+default ``flush_every`` (5 s of 1 kHz ticks) a walking run makes ~5 chunks per simulated second, and
+600 s peak 10-15 MB above 60 s (docs/recording.md has the measurements).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ SOLE_BOX_CENTER_FROM_POINT_M = np.array([0.0, 0.0, 0.5 * FOOT_SIZE_M[2]])
 PUSH_ARROW_M_PER_N = 0.005
 COM_TRAIL_S = 2.0
 TRAIL_EVERY_POSES = 10  # one trail strip per 10 pose ticks (0.1 s at 1 kHz, pose_every=10)
-DEFAULT_FLUSH_EVERY = 5000  # ticks per chunk: 5 s at 1 kHz, ~6 chunks per simulated second
+DEFAULT_FLUSH_EVERY = 5000  # ticks per chunk: 5 s at 1 kHz, ~5 chunks per simulated second
 MAX_TOUCHDOWNS = 512  # the newest ones are kept: a long run must not grow each touchdown log without bound
 _TRAIL_CAPACITY_TICK_RATE_HZ = 1000.0  # the trail ring is sized for this tick rate (shorter trail above it)
 
@@ -139,9 +139,9 @@ class RerunRecorder:
 
     Call ``log`` every tick; ``close`` (or the context manager) writes what is still buffered.
     ``link_names`` orders the rows of the samples' link arrays, ``leg_joint_names`` their torques.
-    Every ``flush_every`` ticks each entity gets one chunk; the file sink holds ~2 kB per chunk until
-    close (the footer's manifest), so keep chunks few: the default (5 s of ticks) costs ~13 kB per
-    simulated second, ``flush_every=1000`` five times that, 100 fifty times. ``write_footer=False``
+    Every ``flush_every`` ticks each entity gets one chunk; the file sink holds 2-5 kB per chunk until
+    close (the footer's manifest), so keep chunks few: with the default (5 s of ticks) RSS grows ~25 kB
+    per simulated second, at ``flush_every=1000`` ~100 kB, at 100 ~0.5 MB. ``write_footer=False``
     (Rerun's legacy format, read with a warning) only for streams of unbounded length.
     """
 
