@@ -83,7 +83,6 @@ class Session:
                     link_shapes=load_link_shapes(model.urdf_path),
                     leg_joint_names=list(LEG_JOINT_NAMES),
                     experiment_name=exp.name,
-                    flush_every=1000,
                 )
                 if world.height_grid is not None:
                     self.recorder.log_terrain(*world.height_grid.mesh())
