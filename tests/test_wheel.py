@@ -28,8 +28,10 @@ def _dependency_paths() -> list[str]:
     """The running environment's site-packages and the folders their .pth files add (cmeel's
     prefix for Pinocchio), without this checkout and its editable finder."""
     roots = {*site.getsitepackages(), sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
-    repo = str(ROOT)
-    paths = [p for p in sys.path if p and any(p.startswith(r) for r in roots) and not p.startswith(repo)]
+    roots = {r for r in roots if not Path(r).resolve() == ROOT}
+    # a path inside an environment's site-packages is a dependency even when the environment
+    # lives in the checkout (.ci/run makes .venv there); the checkout itself is not
+    paths = [p for p in sys.path if p and any(p.startswith(r) for r in roots)]
     return list(dict.fromkeys([*sorted(roots), *paths]))
 
 
