@@ -132,9 +132,16 @@ def main() -> None:
                 continue
             ra = {k: v for k, v in a.get(name, {}).items() if k != "walkctl"}
             rb = {k: v for k, v in b.get(name, {}).items() if k != "walkctl"}
+            # a summary field one side does not have yet (a newer walkctl's) is no difference
+            # in the run: it is named, and the shared fields are compared
+            sa, sb = ra.pop("summary", {}), rb.pop("summary", {})
+            added = sorted(set(sa) ^ set(sb))
+            ra["summary"] = {k: v for k, v in sa.items() if k in sb}
+            rb["summary"] = {k: v for k, v in sb.items() if k in sa}
             ok = ra == rb
             same &= ok
-            print(f"{name:14s} {'identical' if ok else 'DIFFERENT'}")
+            note = f" (summary fields in one only: {', '.join(added)})" if added else ""
+            print(f"{name:14s} {'identical' if ok else 'DIFFERENT'}{note}")
             if not ok:
                 for k in sorted(set(ra) | set(rb)):
                     if ra.get(k) != rb.get(k):

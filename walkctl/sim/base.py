@@ -63,6 +63,18 @@ class WorldSpec:
     engine: str = "pybullet"
 
 
+def sole_corners_in_foot(urdf_text: str, link: str) -> np.ndarray:
+    """The 4 bottom corners (4, 3) of a foot's collision box, in the foot link frame, from the
+    simulated robot's URDF."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(urdf_text)
+    col = root.find(f"link[@name='{link}']/collision")
+    center = np.array([float(x) for x in col.find("origin").get("xyz").split()])
+    half = np.array([float(x) for x in col.find("geometry/box").get("size").split()]) / 2
+    return np.array([center + [sx * half[0], sy * half[1], -half[2]] for sx in (-1, 1) for sy in (-1, 1)])
+
+
 @runtime_checkable
 class World(Protocol):
     """What the loop (``experiment.ClosedLoop``, ``detect_fall``), the run builder and the

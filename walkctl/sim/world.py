@@ -19,8 +19,9 @@ from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
 from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim._pybullet import quiet_stdout
-from walkctl.sim.base import FOOT_LINKS, WorldSpec
+from walkctl.sim.base import FOOT_LINKS, WorldSpec, sole_corners_in_foot
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
+from walkctl.sim.servo import JointDrive
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 
 _ORIGIN = (0.0, 0.0, 0.0)
@@ -38,7 +39,6 @@ class World:
         self.dt = spec.timestep
         self.time = 0.0
         self.step_count = 0
-        self._rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x70]))
         with quiet_stdout():
             self.client = p.connect(p.GUI if spec.gui else p.DIRECT)
         if self.client < 0:
@@ -119,7 +119,6 @@ class World:
         self.joint_names = list(joint_names)
         self.joint_indices = [by_name[n] for n in self.joint_names]
         self.effort_limit = np.array([self.effort_limit_by_name[n] for n in self.joint_names])
-        self._neg_effort_limit = -self.effort_limit
         self.link_names = list(self.link_index)
         self._link_state_indices = [self.link_index[n] for n in self.link_names[1:]]
         self.foot_link_indices = {self.link_index[n] for n in FOOT_LINKS}
@@ -137,24 +136,14 @@ class World:
         p.setJointMotorControlArray(
             body, self.joint_indices, p.VELOCITY_CONTROL, forces=[0.0] * len(self.joint_indices), physicsClientId=cid
         )
-        servo = self.spec.servo_gains or {}
-        self._servo_mask = np.array([n in servo for n in self.joint_names])
-        self._any_servo = bool(self._servo_mask.any())
-        self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
-        self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
-        self._servo_target = np.zeros(len(self.joint_names))
-        self._servo_buffers = (np.empty(len(self.joint_names)), np.empty(len(self.joint_names)))
+        self.drive = JointDrive(
+            self.joint_names,
+            self.effort_limit,
+            dict(self.spec.servo_gains or {}),
+            self.spec.torque_noise_nm,
+            self.spec.seed,
+        )
         self._joint_cache: tuple[int, np.ndarray, np.ndarray] | None = None
-
-    def _sole_corners_in_foot(self, link: str) -> np.ndarray:
-        """The 4 bottom corners (4, 3) of a foot's collision box, in the foot link frame."""
-        import xml.etree.ElementTree as ET
-
-        root = ET.fromstring(self._urdf_text)
-        col = root.find(f"link[@name='{link}']/collision")
-        center = np.array([float(x) for x in col.find("origin").get("xyz").split()])
-        half = np.array([float(x) for x in col.find("geometry/box").get("size").split()]) / 2
-        return np.array([center + [sx * half[0], sy * half[1], -half[2]] for sx in (-1, 1) for sy in (-1, 1)])
 
     def reset(
         self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0005
@@ -178,12 +167,12 @@ class World:
         lift = -math.inf
         for link in FOOT_LINKS:
             state = p.getLinkState(body, self.link_index[link], computeForwardKinematics=True, physicsClientId=cid)
-            corners = np.array(state[4]) + self._sole_corners_in_foot(link) @ _quat_to_matrix(state[5]).T
+            corners = np.array(state[4]) + sole_corners_in_foot(self._urdf_text, link) @ _quat_to_matrix(state[5]).T
             lift = max(lift, max(self.ground_height(c[0], c[1]) - c[2] for c in corners))
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         p.resetBasePositionAndOrientation(body, [pos[0], pos[1], pos[2] + lift + clearance], orn, physicsClientId=cid)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
-        self._servo_target = np.asarray(joint_positions, float).copy()
+        self.drive.hold(joint_positions)
         self._joint_cache = None
 
     # --- the loop ------------------------------------------------------------------------------
@@ -230,21 +219,8 @@ class World:
         servos add their PD on the upper body; noise is added; the sum is clipped to the URDF
         effort limits. Returns the torques applied [N m]."""
         cid, body = self.client, self.robot
-        tau = np.array(commanded_torques, float)
-        if self._any_servo:
-            q, v = self._joint_states(fresh=False)
-            # tau += mask (kp (q* - q) - kd v), in preallocated buffers
-            servo, damping = self._servo_buffers
-            np.subtract(self._servo_target, q, out=servo)
-            servo *= self._servo_kp
-            np.multiply(self._servo_kd, v, out=damping)
-            servo -= damping
-            servo *= self._servo_mask
-            tau += servo
-        if self.spec.torque_noise_nm > 0:
-            tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
-        np.maximum(tau, self._neg_effort_limit, out=tau)  # = np.clip
-        np.minimum(tau, self.effort_limit, out=tau)
+        q, v = self._joint_states(fresh=False) if self.drive.needs_joint_state else (None, None)
+        tau = self.drive.torques(commanded_torques, q, v)
         p.setJointMotorControlArray(
             body, self.joint_indices, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=cid
         )
