@@ -100,21 +100,38 @@ def sweep(
     high: Annotated[float | None, typer.Option(help="high end of the range")] = None,
     tolerance: Annotated[float | None, typer.Option(help="bracket width to stop at [(high-low)/32]")] = None,
     seeds: Annotated[int, typer.Option(help="seeds per value; a value passes if every seed survives")] = 1,
-    jobs: Annotated[int, typer.Option(help="worker processes")] = 1,
+    jobs: Annotated[
+        int | None,
+        typer.Option(help="trials at once: worker processes, or a local Ray's CPUs [1; on a Ray cluster its CPUs]"),
+    ] = None,
     output: Annotated[Path | None, typer.Option(help="output folder [runs/sweep-NAME]")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="continue the sweep in the output folder")] = False,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field of the experiment")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar and no per-trial lines")] = False,
+    executor: Annotated[
+        str,
+        typer.Option(help="where trials run: local (worker processes) or ray (Ray tasks, needs walkctl[ray])"),
+    ] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option(help="Ray cluster to use (auto, ray://HOST:10001, HOST:6379) [a local Ray with --jobs CPUs]"),
+    ] = None,
 ) -> None:
     """Bisect for the largest perturbation the controller tolerates (every seed survives)."""
     import time
 
+    from walkctl.sweep.executors import ExecutorUnavailable, make_executor
     from walkctl.sweep.report import text_table, write_reports
     from walkctl.sweep.runner import SweepError, SweepRunner
     from walkctl.sweep.suite import is_suite_file, load_suite, single_sweep
 
-    if jobs < 1:
+    if jobs is not None and jobs < 1:
         _fail(f"--jobs must be at least 1 (given: {jobs})")
+    try:
+        pool = make_executor(executor, jobs, address)
+    except ExecutorUnavailable as err:
+        _fail(str(err))
+        raise
     target = resources.resolve_experiment(target) or target  # a file, else a bundled name
     try:
         if target.is_file() and is_suite_file(target):
@@ -134,13 +151,13 @@ def sweep(
     directory = output or Path("runs") / f"sweep-{_slug(plan.name)}"
     printer = _SweepPrinter(quiet)
     try:
-        runner = SweepRunner(plan, directory, jobs=jobs, resume=resume, on_trial=printer.trial)
+        runner = SweepRunner(plan, directory, resume=resume, on_trial=printer.trial, executor=pool)
     except FileExistsError as err:
         _fail(str(err))
         raise
     if not quiet:
         typer.echo(
-            f"sweep {plan.name}: {len(plan.rows)} row(s), {jobs} job(s), trials in {directory}/trials.jsonl"
+            f"sweep {plan.name}: {len(plan.rows)} row(s), {pool.describe()}, trials in {directory}/trials.jsonl"
             + (f"; {runner.resumed} finished trial(s) resumed" if resume else "")
             + (f"; {runner.ignored} trial(s) of other row definitions ignored" if runner.ignored else ""),
             err=True,
@@ -161,6 +178,9 @@ def sweep(
         printer.stop()
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(EXIT_FELL) from None
+    except ExecutorUnavailable as err:
+        printer.stop()
+        _fail(str(err))
     printer.stop()
     wall = time.monotonic() - start
     command = "walkctl sweep " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else f"walkctl sweep {target}"

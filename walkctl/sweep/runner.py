@@ -1,23 +1,23 @@
-"""Running a sweep: trials in worker processes, one bisection per row, every finished trial
-appended to a JSON-lines file the moment it lands (so an interrupted sweep resumes without
-repeating a finished trial).
+"""Running a sweep: trials on an executor (local worker processes or Ray tasks, see
+executors.py), one bisection per row, every finished trial appended to a JSON-lines file the
+moment it lands (so an interrupted sweep resumes without repeating a finished trial).
 
-The scheduler keeps every worker busy: it takes the next seed of a value already being tried,
-else asks the row with the fewest trials running for its next value (``Bisection.next_value``
-given the values in flight), so rows run side by side, and a row alone on two workers tries
-two values at once.
+The scheduler keeps every slot of the executor busy, in this order: the next seed of a value
+already being tried (so a value's K seeds run side by side), else the row with the fewest
+trials running is asked for its next value (``Bisection.next_value`` given the values in
+flight: the middle of the widest gap the known results and the in-flight values leave), so
+rows run side by side, and a row alone on several slots tries several values at once. Which
+executor runs a trial changes neither the trial (the same ``run_trial``) nor, for an outcome
+monotone in the value, the limit (docs/sweep.md says why).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 import os
-import signal
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +25,7 @@ from typing import Any
 from walkctl import WalkctlError
 from walkctl.config import validate_tree
 from walkctl.sweep.bisect import Bisection
+from walkctl.sweep.executors import Executor, Finished, LocalExecutor
 from walkctl.sweep.suite import Row, Sweep
 
 TRIALS_FILE = "trials.jsonl"
@@ -34,15 +35,7 @@ class SweepError(WalkctlError):
     """A trial could not run (not a fall: an error in the simulation or the setup)."""
 
 
-# --- the trial (runs in a worker process) -------------------------------------------------
-
-
-def _worker_init() -> None:
-    # A terminal's Ctrl-C goes to its foreground process group. Workers leave it (OSQP would
-    # otherwise catch the SIGINT and abort a QP mid-trial): the parent alone decides what
-    # stops, and stops the workers itself.
-    os.setpgrp()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+# --- the trial (runs in a worker process or a Ray task) ------------------------------------
 
 
 def run_trial(tree: dict, source: str) -> dict:
@@ -198,8 +191,12 @@ class SweepRunner:
         resume: bool = False,
         on_trial: TrialCallback | None = None,
         run: Callable[[dict, str], dict] = run_trial,
+        executor: Executor | None = None,
     ) -> None:
+        """``executor`` defaults to ``jobs`` local worker processes; with one given, ``jobs``
+        is unused (the executor's ``slots`` say how many trials run at once)."""
         self.sweep, self.jobs = sweep, max(1, jobs)
+        self.executor = executor if executor is not None else LocalExecutor(self.jobs)
         self.log = TrialLog(directory / TRIALS_FILE)
         self.on_trial = on_trial or (lambda record, cached: None)
         self._run = run
@@ -289,61 +286,55 @@ class SweepRunner:
         }
 
     def run(self) -> list[RowResult]:
-        """Run to the end. On Ctrl-C: the trials already finished are in the file, the workers
-        are stopped, and KeyboardInterrupt is raised again."""
-        context = multiprocessing.get_context("spawn")  # PyBullet and Pinocchio are not fork-safe
-        pool = ProcessPoolExecutor(self.jobs, mp_context=context, initializer=_worker_init)
-        running: dict[Future, tuple[RowSearch, float, int, float]] = {}
+        """Run to the end. On Ctrl-C: the trials that had finished (also those the executor
+        holds but had not yet handed over) are written to the file, the executor stops every
+        trial still running (and a local Ray that walkctl started), and KeyboardInterrupt is
+        raised again. On an error in a trial: the same, then :class:`SweepError`."""
+        executor = self.executor
+        running: dict[int, tuple[RowSearch, float, int, float]] = {}
         if not self._replayed:
             self._replay()
         try:
+            executor.open()
+            ticket = 0
             while True:
-                while len(running) < self.jobs and (item := self._next()) is not None:
+                while len(running) < executor.slots and (item := self._next()) is not None:
                     rs, value, seed = item
                     tree = rs.row.tree_at(value, seed)
                     source = f"{rs.row.source} [row {rs.row.name!r}, value {value:g}, seed {seed}]"
-                    future = pool.submit(self._run, tree, source)
-                    running[future] = (rs, value, seed, time.monotonic())
+                    ticket += 1
+                    executor.submit(ticket, self._run, tree, source)
+                    running[ticket] = (rs, value, seed, time.monotonic())
                     rs.running.add((value, seed))
                 if not running:
                     break
-                finished, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    self._land(future, running.pop(future))
+                for key, finished in executor.collect(timeout=0.5):
+                    self._land(finished, running.pop(key))
         except KeyboardInterrupt:
-            for future in [f for f in running if f.done()]:  # landed but not yet written
-                try:
-                    self._land(future, running.pop(future))
-                except SweepError:
-                    pass
-            _stop(pool)
+            try:
+                for key, finished in executor.collect(timeout=0):  # landed but not yet written
+                    if key in running:
+                        try:
+                            self._land(finished, running.pop(key))
+                        except SweepError:
+                            pass
+            finally:
+                executor.abort()
             raise
         except BaseException:
-            _stop(pool)
+            executor.abort()
             raise
-        pool.shutdown(wait=True)
+        executor.close()
         return [_result(rs) for rs in self.rows]
 
-    def _land(self, future: Future, item: tuple[RowSearch, float, int, float]) -> None:
+    def _land(self, finished: Finished, item: tuple[RowSearch, float, int, float]) -> None:
         rs, value, seed, started = item
         rs.running.discard((value, seed))
-        try:
-            summary = future.result()
-        except WalkctlError as err:
+        err = finished.error
+        if isinstance(err, WalkctlError):
             raise SweepError(f"row {rs.row.name!r}, value {value:g}, seed {seed}: {err}") from None
-        except Exception as err:  # a crashed worker or an unexpected error in the simulation
+        if err is not None:  # a crashed worker or an unexpected error in the simulation
             raise SweepError(f"row {rs.row.name!r}, value {value:g}, seed {seed}: {type(err).__name__}: {err}") from err
-        record = self._record(rs, value, seed, summary, time.monotonic() - started)
+        record = self._record(rs, value, seed, finished.summary, time.monotonic() - started)
         self.log.append(record)
         self._take(rs, value, seed, record, cached=False)
-
-
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Stop the workers now (trials in progress are lost, never half-written)."""
-    processes = list(getattr(pool, "_processes", {}).values())
-    for process in processes:
-        if process.is_alive():
-            process.terminate()
-    for process in processes:
-        process.join(timeout=5)
-    pool.shutdown(wait=False, cancel_futures=True)
