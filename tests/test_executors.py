@@ -350,3 +350,19 @@ def test_ctrl_c_on_ray_stops_every_task_and_the_local_ray_and_resume_repeats_not
     assert json.loads((out / "limits.json").read_text())["rows"][0]["status"] in ("bracketed", "not monotone")
     time.sleep(1.0)
     assert not _ray_processes() - before_start, "the local Ray was not shut down"
+
+
+def test_a_ray_task_refuses_other_walkctl_code_than_the_drivers() -> None:
+    from walkctl import __version__
+    from walkctl.sweep.executors import WorkerMismatch, _ray_trial, code_fingerprint
+
+    tree = _sweep(seeds=1).rows[0].tree_at(1.0, 0)
+    handler = signal.getsignal(signal.SIGINT)  # (the task ignores SIGINT: give pytest its own back)
+    try:
+        assert _ray_trial(outcome, tree, "x", __version__, code_fingerprint())["fell"] is False
+        with pytest.raises(WorkerMismatch, match="install the same walkctl on every node"):
+            _ray_trial(outcome, tree, "x", __version__, "0" * 16)
+        with pytest.raises(WorkerMismatch):
+            _ray_trial(outcome, tree, "x", "0.0.0", code_fingerprint())
+    finally:
+        signal.signal(signal.SIGINT, handler)

@@ -138,15 +138,22 @@ class LocalExecutor:
 
 
 def code_fingerprint() -> str:
-    """A hash of walkctl's own source files and shipped data (``*.py``, ``*.yaml``, ``*.urdf``
-    under the package): two processes with the same fingerprint run the same trial code. The
-    version number alone would not catch a worker with an older checkout of the same version."""
-    root = Path(__file__).resolve().parents[1]
+    """A hash of what decides a trial's outcome besides its experiment tree: walkctl's Python
+    files and the robot models (``urdf/``). Two processes with the same fingerprint run the same
+    trial code; the version number alone would not catch a worker with an older checkout of the
+    same version. The same files hash the same in a checkout, an editable install and a wheel
+    (the experiments are not hashed: a trial carries its whole tree)."""
+    from walkctl.resources import urdf_dir
+
+    package = Path(__file__).resolve().parents[1]
+    files = [("walkctl", p) for p in package.rglob("*.py") if "__pycache__" not in p.parts]
+    files = [(kind, p) for kind, p in files if p.relative_to(package).parts[0] not in ("urdf", "experiments")]
+    models = urdf_dir()
+    files += [("urdf", p) for p in models.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
     digest = hashlib.sha1()
-    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".yaml", ".urdf") and p.is_file()):
-        if "__pycache__" in path.parts:
-            continue
-        digest.update(path.relative_to(root).as_posix().encode())
+    for kind, path in sorted(files, key=lambda f: (f[0], f[1].as_posix())):
+        root = package if kind == "walkctl" else models
+        digest.update(f"{kind}/{path.relative_to(root).as_posix()}".encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
