@@ -58,8 +58,9 @@ class FakeExecutor:
     of the trials in flight (any completion order a real cluster could produce). Records what
     was in flight at each submit, and whether it was closed or aborted."""
 
-    def __init__(self, slots: int, seed: int = 0, interrupt_at: int | None = None) -> None:
+    def __init__(self, slots: int, seed: int = 0, interrupt_at: int | None = None, all_at_once: bool = False) -> None:
         self.slots = slots
+        self.all_at_once = all_at_once  # collect finishes every trial in flight
         self.rng = random.Random(seed)
         self.pending: dict = {}
         self.in_flight: list[list[tuple[float, int]]] = []  # after each submit: (value, seed) running
@@ -91,7 +92,9 @@ class FakeExecutor:
         if not self.pending:
             return []
         keys = list(self.pending)
-        if timeout > 0:  # wait for "some": a random subset; timeout 0 after Ctrl-C: all that finished
+        if (
+            timeout > 0 and not self.all_at_once
+        ):  # wait for "some": a random subset; timeout 0 after Ctrl-C: all that finished
             keys = self.rng.sample(keys, self.rng.randint(1, len(keys)))
         out = []
         for key in keys:
@@ -172,6 +175,22 @@ def test_ctrl_c_writes_what_the_executor_finished_aborts_it_and_resume_completes
     assert after[: len(before)] == before and len(set(_keys(after))) == len(after), "a finished trial was repeated"
     fresh = SweepRunner(_sweep(seeds=2), tmp_path / "fresh", run=outcome, executor=FakeExecutor(1)).run()[0]
     assert result.limit == fresh.limit
+
+
+def test_ctrl_c_while_writing_a_batch_still_writes_the_rest_of_it(tmp_path: Path) -> None:
+    calls = []
+
+    def interrupt_once(record: dict, cached: bool) -> None:
+        calls.append(record)
+        if len(calls) == 4:  # the first of the second batch (three trials finished together)
+            raise KeyboardInterrupt
+
+    fake = FakeExecutor(3, all_at_once=True)
+    with pytest.raises(KeyboardInterrupt):
+        SweepRunner(_sweep(seeds=3), tmp_path, run=outcome, executor=fake, on_trial=interrupt_once).run()
+    records = TrialLog(tmp_path / TRIALS_FILE).load()
+    assert _keys(records) == [(0.0, 0), (0.0, 1), (0.0, 2), (20.0, 0), (20.0, 1), (20.0, 2)]
+    assert fake.aborted
 
 
 def failing_trial(tree: dict, source: str) -> dict:

@@ -109,9 +109,11 @@ class LocalExecutor:
         done, _ = wait(list(self._futures), timeout=timeout, return_when=FIRST_COMPLETED)
         out = []
         for future in done:
-            key = self._futures.pop(future)
             error = future.exception()
-            out.append((key, Finished(error=error) if error is not None else Finished(summary=future.result())))
+            finished = Finished(error=error) if error is not None else Finished(summary=future.result())
+            out.append((self._futures[future], finished))
+        for future in done:  # (only now: a Ctrl-C above leaves them to be collected again)
+            del self._futures[future]
         return out
 
     def close(self) -> None:
@@ -246,6 +248,7 @@ class RayExecutor:
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
             try:
                 ray.init(
+                    address="local",  # a new instance, even with RAY_ADDRESS set or a cluster running here
                     num_cpus=self.slots,
                     num_gpus=0,
                     include_dashboard=False,
@@ -293,11 +296,12 @@ class RayExecutor:
             ready += more
         out = []
         for ref in ready:
-            key = self._refs.pop(ref)
             try:
-                out.append((key, Finished(summary=ray.get(ref))))
+                out.append((self._refs[ref], Finished(summary=ray.get(ref))))
             except Exception as err:
-                out.append((key, Finished(error=_cause(err))))
+                out.append((self._refs[ref], Finished(error=_cause(err))))
+        for ref in ready:  # (only now: a Ctrl-C above leaves them to be collected again)
+            del self._refs[ref]
         return out
 
     def close(self) -> None:

@@ -292,6 +292,7 @@ class SweepRunner:
         raised again. On an error in a trial: the same, then :class:`SweepError`."""
         executor = self.executor
         running: dict[int, tuple[RowSearch, float, int, float]] = {}
+        landing: list[tuple[int, Finished]] = []  # collected from the executor, not yet written
         if not self._replayed:
             self._replay()
         try:
@@ -308,11 +309,14 @@ class SweepRunner:
                     rs.running.add((value, seed))
                 if not running:
                     break
-                for key, finished in executor.collect(timeout=0.5):
+                landing += executor.collect(timeout=0.5)
+                while landing:
+                    key, finished = landing.pop(0)
                     self._land(finished, running.pop(key))
         except KeyboardInterrupt:
             try:
-                for key, finished in executor.collect(timeout=0):  # landed but not yet written
+                # finished but not yet written: collected before the Ctrl-C, or still held by the executor
+                for key, finished in [*landing, *executor.collect(timeout=0)]:
                     if key in running:
                         try:
                             self._land(finished, running.pop(key))
