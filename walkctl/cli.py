@@ -102,7 +102,9 @@ def sweep(
     seeds: Annotated[int, typer.Option(help="seeds per value; a value passes if every seed survives")] = 1,
     jobs: Annotated[
         int | None,
-        typer.Option(help="trials at once: worker processes, or a local Ray's CPUs [1; on a Ray cluster its CPUs]"),
+        typer.Option(
+            help="trials at once: worker processes or a local Ray's CPUs (default 1; on a Ray cluster: its CPUs)"
+        ),
     ] = None,
     output: Annotated[Path | None, typer.Option(help="output folder [runs/sweep-NAME]")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="continue the sweep in the output folder")] = False,
@@ -110,11 +112,11 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar and no per-trial lines")] = False,
     executor: Annotated[
         str,
-        typer.Option(help="where trials run: local (worker processes) or ray (Ray tasks, needs walkctl[ray])"),
+        typer.Option(help="where trials run: local (worker processes) or ray (Ray tasks; needs the ray extra)"),
     ] = "local",
     address: Annotated[
         str | None,
-        typer.Option(help="Ray cluster to use (auto, ray://HOST:10001, HOST:6379) [a local Ray with --jobs CPUs]"),
+        typer.Option(help="Ray cluster: auto, ray://HOST:10001, HOST:6379 (default: a local Ray with --jobs CPUs)"),
     ] = None,
 ) -> None:
     """Bisect for the largest perturbation the controller tolerates (every seed survives)."""
