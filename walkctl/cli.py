@@ -98,7 +98,7 @@ def sweep(
     param: Annotated[str | None, typer.Option(help="dotted path of the swept field")] = None,
     low: Annotated[float | None, typer.Option(help="low end of the range")] = None,
     high: Annotated[float | None, typer.Option(help="high end of the range")] = None,
-    tolerance: Annotated[float | None, typer.Option(help="bracket width to stop at [(high-low)/32]")] = None,
+    tolerance: Annotated[float | None, typer.Option(help="bracket width to stop at (default (high-low)/32)")] = None,
     seeds: Annotated[int, typer.Option(help="seeds per value; a value passes if every seed survives")] = 1,
     jobs: Annotated[
         int | None,
@@ -106,7 +106,7 @@ def sweep(
             help="trials at once: worker processes or a local Ray's CPUs (default 1; on a Ray cluster: its CPUs)"
         ),
     ] = None,
-    output: Annotated[Path | None, typer.Option(help="output folder [runs/sweep-NAME]")] = None,
+    output: Annotated[Path | None, typer.Option(help="output folder (default runs/sweep-NAME)")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="continue the sweep in the output folder")] = False,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field of the experiment")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar and no per-trial lines")] = False,
