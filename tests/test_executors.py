@@ -137,6 +137,22 @@ def test_any_completion_order_on_any_number_of_slots_gives_the_sequential_limit(
             assert max(len(f) for f in fake.in_flight) == slots  # every slot was used
 
 
+@pytest.mark.parametrize("limit", [0.05, 3.3, 7.3, 12.501, 19.9])
+def test_parallel_bisection_ends_in_the_sequential_bracket_for_any_limit(tmp_path: Path, limit: float) -> None:
+    def survives_below_limit(tree: dict, source: str) -> dict:
+        return {**outcome(tree, source), "fell": tree["robot"]["added_mass"]["pelvis"] > limit + 0.05 * tree["seed"]}
+
+    def run(slots: int, order: int, folder: str):
+        executor = FakeExecutor(slots, seed=order)
+        return SweepRunner(_sweep(2), tmp_path / folder, run=survives_below_limit, executor=executor).run()[0]
+
+    sequential = run(1, 0, "seq")
+    passing, failing = sequential.bracket
+    assert passing <= limit < failing and failing - passing <= 0.25
+    for slots, order in [(2, 1), (3, 2), (4, 3), (6, 4), (2, 5), (3, 6)]:
+        assert run(slots, order, f"{slots}-{order}").bracket == sequential.bracket, (slots, order)
+
+
 def test_a_values_seeds_run_together_and_idle_slots_try_the_next_candidate(tmp_path: Path) -> None:
     fake = FakeExecutor(4)
     SweepRunner(_sweep(seeds=3), tmp_path, run=outcome, executor=fake).run()
