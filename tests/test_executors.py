@@ -223,6 +223,19 @@ def test_an_error_in_a_trial_aborts_the_executor_and_keeps_the_finished_trials(t
     assert _keys(TrialLog(tmp_path / TRIALS_FILE).load()) == [(0.0, 0)]
 
 
+def failing_at_low(tree: dict, source: str) -> dict:
+    if tree["robot"]["added_mass"]["pelvis"] == 0:
+        raise WalkctlError("the simulation blew up")
+    return outcome(tree, source)
+
+
+def test_an_error_keeps_the_trials_that_finished_in_the_same_batch(tmp_path: Path) -> None:
+    fake = FakeExecutor(2, all_at_once=True)  # low (raises) and high finish together
+    with pytest.raises(SweepError, match="value 0, seed 0"):
+        SweepRunner(_sweep(seeds=1), tmp_path, run=failing_at_low, executor=fake).run()
+    assert _keys(TrialLog(tmp_path / TRIALS_FILE).load()) == [(20.0, 0)] and fake.aborted
+
+
 def test_local_executor_runs_trials_in_worker_processes_and_abort_stops_them(tmp_path: Path) -> None:
     sweep = _sweep(seeds=2, tolerance=2.0)
     (result,) = SweepRunner(sweep, tmp_path / "a", run=slow_outcome, executor=LocalExecutor(2)).run()

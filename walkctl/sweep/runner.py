@@ -289,7 +289,8 @@ class SweepRunner:
         """Run to the end. On Ctrl-C: the trials that had finished (also those the executor
         holds but had not yet handed over) are written to the file, the executor stops every
         trial still running (and a local Ray that walkctl started), and KeyboardInterrupt is
-        raised again. On an error in a trial: the same, then :class:`SweepError`."""
+        raised again. On an error in a trial: the same, then :class:`SweepError`. (A second
+        Ctrl-C while finished trials are being written interrupts that, not the stopping.)"""
         executor = self.executor
         running: dict[int, tuple[RowSearch, float, int, float]] = {}
         landing: list[tuple[int, Finished]] = []  # collected from the executor, not yet written
@@ -313,23 +314,29 @@ class SweepRunner:
                 while landing:
                     key, finished = landing.pop(0)
                     self._land(finished, running.pop(key))
-        except KeyboardInterrupt:
+        except BaseException:  # Ctrl-C, an error in a trial, anything: keep what finished, stop the rest
             try:
-                # finished but not yet written: collected before the Ctrl-C, or still held by the executor
-                for key, finished in [*landing, *executor.collect(timeout=0)]:
-                    if key in running:
-                        try:
-                            self._land(finished, running.pop(key))
-                        except SweepError:
-                            pass
+                self._salvage(landing, running)
             finally:
                 executor.abort()
             raise
-        except BaseException:
-            executor.abort()
-            raise
         executor.close()
         return [_result(rs) for rs in self.rows]
+
+    def _salvage(self, landing: list[tuple[int, Finished]], running: dict) -> None:
+        """Write the trials that finished but were not yet written when the sweep was stopped:
+        those collected before (the rest of a batch) and those the executor still holds. One
+        that ended in an error is skipped (the sweep is stopping anyway)."""
+        try:
+            held = self.executor.collect(timeout=0)
+        except Exception:  # (the workers or the cluster are gone: nothing more to get)
+            held = []
+        for key, finished in [*landing, *held]:
+            if key in running:
+                try:
+                    self._land(finished, running.pop(key))
+                except SweepError:
+                    pass
 
     def _land(self, finished: Finished, item: tuple[RowSearch, float, int, float]) -> None:
         rs, value, seed, started = item
