@@ -16,7 +16,7 @@ from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim.base import TerrainSpec, WorldSpec
 from walkctl.sim.base import World as WorldProtocol
 from walkctl.sim.engines import make_world
-from walkctl.sim.mujoco_world import MujocoWorld
+from walkctl.sim.mujoco_world import GROUND_GROUP, MujocoWorld
 from walkctl.sim.perturbations import Push
 from walkctl.sim.servo import upper_body_servo_gains
 from walkctl.sim.world import World
@@ -260,9 +260,15 @@ def test_height_field_is_the_terrain(model: RobotModel, terrain: TerrainSpec) ->
         grid = mj.height_grid
         np.testing.assert_array_equal(grid.heights, pb.height_grid.heights)
 
+        ground_only = np.zeros(6, np.uint8)
+        ground_only[GROUND_GROUP] = 1
+        hit_geom = np.zeros(1, np.int32)
+
         def mj_height(x: float, y: float) -> float:
             down = np.array([0.0, 0.0, -1.0])
-            return 10.0 - mujoco.mj_rayHfield(mj.model, mj.data, mj._ground_geom, np.array([x, y, 10.0]), down)
+            distance = mujoco.mj_ray(mj.model, mj.data, np.array([x, y, 10.0]), down, ground_only, 1, -1, hit_geom)
+            assert mj.model.geom_bodyid[hit_geom[0]] == 0
+            return 10.0 - distance
 
         nx, ny = grid.heights.shape
         for i, j in zip(rng.integers(1, nx - 1, 50), rng.integers(1, ny - 1, 50), strict=True):

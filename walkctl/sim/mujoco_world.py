@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -35,7 +36,7 @@ import numpy as np
 from walkctl import WalkctlError
 from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
-from walkctl.sim.base import FOOT_LINKS, WorldSpec
+from walkctl.sim.base import FOOT_LINKS, TerrainSpec, WorldSpec
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 
@@ -52,6 +53,20 @@ CONTACT_SOLREF = (0.005, 1.0)
 CONTACT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 #: [m] depth of the height field's base below its lowest point (MuJoCo's ``size[3]``)
 _HFIELD_BASE = 0.5
+#: Rough / slope ground where the robot walks: convex pieces, one per planar patch of the
+#: surface (docs/engines.md, "Rough terrain"). Each piece is its patch on top and, 10 mm
+#: below, the patch grown by 50 mm on every side: bevelled walls at 0.2 (11 deg) below the
+#: patch's plane, instead of the height field prisms' vertical walls. [m]
+PIECE_THICKNESS, PIECE_BEVEL = 0.010, 0.050
+#: [m] rough ground is made of pieces for x in ROUGH_PIECES_X, |y| <= ROUGH_PIECES_HALF_WIDTH
+#: (the 60 s terrain runs at 0.2 m/s end near x = 12 m, feet within |y| < 0.25 m) and is the
+#: height field elsewhere: MuJoCo places every geom every step, and the whole rough surface
+#: would be 360 000 pieces. Slope ground is a few pieces over the whole grid.
+ROUGH_PIECES_X, ROUGH_PIECES_HALF_WIDTH = (-2.0, 16.0), 0.6
+#: [m] how far below the surface the height field is sunk where pieces cover it
+_HFIELD_SUNK = 0.05
+#: ground geoms' group (for rays that should see the ground only)
+GROUND_GROUP = 3
 _BODY = mujoco.mjtObj.mjOBJ_BODY
 
 
@@ -106,19 +121,22 @@ def build_model(spec: WorldSpec, urdf_text: str) -> tuple[mujoco.MjModel, Height
 
 
 def _add_ground(ms: mujoco.MjSpec, spec: WorldSpec, mu: float) -> HeightGrid | None:
-    """A plane for flat ground; else a height field with the PyBullet surface's grid: the same
-    vertices (``terrain.py``'s heights), each cell split into two triangles.
+    """A plane for flat ground. Otherwise the PyBullet surface (``terrain.py``'s heights on
+    its 0.05 m grid, each cell split into two triangles along the same diagonal) as convex
+    pieces (:func:`_add_pieces`) where the robot walks, and as a height field elsewhere.
 
-    Known limit (docs/engines.md): MuJoCo collides a box with each triangle as a prism, so a
-    sole corner that sinks ~1.7 mm near a cell diagonal can get a contact on the prism's side
-    wall (a horizontal normal, forces up to ~160 x the weight measured), and a foot touches
-    ~10 x as many contacts as on a plane. Walking on these surfaces is less robust here than in
-    PyBullet; the contact parameters are kept the same as on flat ground."""
+    Why not the height field alone (measured, docs/engines.md): MuJoCo collides a box with
+    each height-field triangle as a prism with vertical side walls. A sole whose edge overlaps
+    a prism by less than its penetration depth (~1-2 mm) gets a contact on that wall, with a
+    horizontal normal and forces up to ~160 x the weight; the whole-body QP then fails and
+    terrain.yaml falls. A piece's walls slope down at 0.2 under its own plane (and under its
+    neighbours'), so every contact normal is within 11 deg of the surface normal."""
     t = spec.terrain
     if t.kind == "flat":
         geom = ms.worldbody.add_geom(
             name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], contype=1, conaffinity=1
         )
+        geom.group = GROUND_GROUP
         _set_contact(geom, mu)
         return None
     cell = 0.05  # as the PyBullet world
@@ -129,20 +147,129 @@ def _add_ground(ms: mujoco.MjSpec, spec: WorldSpec, mu: float) -> HeightGrid | N
     else:
         raise WalkctlError(f"world.terrain.kind: expected flat, rough or slope, got {t.kind!r}")
     nx, ny = grid.heights.shape
-    low, high = float(grid.heights.min()), float(grid.heights.max())
+    if t.kind == "slope":
+        i0, i1, j0, j1 = 0, nx - 1, 0, ny - 1
+    else:
+        xs = grid.x0 + cell * np.arange(nx)
+        ys = grid.y0 + cell * np.arange(ny)
+        inside_x = np.nonzero((xs >= ROUGH_PIECES_X[0] - 1e-9) & (xs <= ROUGH_PIECES_X[1] + 1e-9))[0]
+        inside_y = np.nonzero(np.abs(ys) <= ROUGH_PIECES_HALF_WIDTH + 1e-9)[0]
+        i0, i1, j0, j1 = int(inside_x[0]), int(inside_x[-1]), int(inside_y[0]), int(inside_y[-1])
+    _add_pieces(ms, grid, (i0, i1, j0, j1), mu)
+    if (i0, i1, j0, j1) == (0, nx - 1, 0, ny - 1):
+        return grid
+    # the height field elsewhere, sunk under the pieces (vertices strictly inside their area,
+    # so that the cells along the area's edge slope down beneath the pieces' bevels)
+    heights = grid.heights.copy()
+    heights[i0 + 1 : i1, j0 + 1 : j1] = heights.min() - _HFIELD_SUNK
+    low, high = float(heights.min()), float(heights.max())
     span = max(high - low, 1e-6)
     hf = ms.add_hfield(name="terrain")
     # MuJoCo's height field: row r is y, column c is x (row-major), elevations normalised to
     # [0, 1] and scaled by size[2] above the geom's z; size[0:2] are half extents.
     hf.nrow, hf.ncol = ny, nx
     hf.size = [cell * (nx - 1) / 2, cell * (ny - 1) / 2, span, _HFIELD_BASE]
-    hf.userdata = ((grid.heights.T - low) / span).ravel().tolist()
+    hf.userdata = ((heights.T - low) / span).ravel().tolist()
     center = [grid.x0 + cell * (nx - 1) / 2, grid.y0 + cell * (ny - 1) / 2, low]
     geom = ms.worldbody.add_geom(
         name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=center, contype=1, conaffinity=1
     )
+    geom.group = GROUND_GROUP
     _set_contact(geom, mu)
     return grid
+
+
+def _planar_patches(heights: np.ndarray, area: tuple[int, int, int, int]) -> list[np.ndarray]:
+    """The surface over grid cells [i0, i1) x [j0, j1) as convex planar patches: maximal
+    rectangles of cells whose two triangles lie in one plane (a slope's strips, the rough
+    ground's level start), else each cell's two triangles (the diagonal from vertex (i, j) to
+    (i+1, j+1), PyBullet's and MuJoCo's). Each patch: its corners as grid indices (k, 2),
+    counter-clockwise seen from above."""
+    i0, i1, j0, j1 = area
+    h = heights
+    dx = h[i0 + 1 : i1 + 1, j0:j1] - h[i0:i1, j0:j1]  # along x, at the cell's lower edge
+    dy = h[i0:i1, j0 + 1 : j1 + 1] - h[i0:i1, j0:j1]
+    twist = h[i0 + 1 : i1 + 1, j0 + 1 : j1 + 1] - h[i0:i1, j0 + 1 : j1 + 1] - dx  # 0: the cell is one plane
+    tol = 1e-9  # [m] per cell: a merged rectangle's corners are on its plane to ~1e-7 m
+    planar = np.abs(twist) <= tol
+    patches: list[np.ndarray] = []
+    runs: dict[tuple[int, int], tuple[int, float, float]] = {}  # (ja, jb) -> (first i, dx, dy) open
+    for a in range(i1 - i0):
+        row: list[tuple[int, int]] = []
+        b = 0
+        while b < j1 - j0:
+            if not planar[a, b]:
+                i, j = i0 + a, j0 + b
+                patches.append(np.array([(i, j), (i + 1, j), (i + 1, j + 1)]))
+                patches.append(np.array([(i, j), (i + 1, j + 1), (i, j + 1)]))
+                b += 1
+                continue
+            e = b + 1
+            while e < j1 - j0 and planar[a, e] and abs(dx[a, e] - dx[a, b]) <= tol and abs(dy[a, e] - dy[a, b]) <= tol:
+                e += 1
+            row.append((b, e))
+            b = e
+        still_open = {}
+        for b, e in row:
+            run = runs.pop((b, e), None)
+            if run is not None and abs(run[1] - dx[a, b]) <= tol and abs(run[2] - dy[a, b]) <= tol:
+                still_open[(b, e)] = run
+            else:
+                if run is not None:
+                    runs[(b, e)] = run  # closed below
+                still_open[(b, e)] = (a, float(dx[a, b]), float(dy[a, b]))
+        for (b, e), (first, _, _) in runs.items():  # rectangles that end before row a
+            patches.append(_rectangle(i0 + first, i0 + a, j0 + b, j0 + e))
+        runs = still_open
+    for (b, e), (first, _, _) in runs.items():
+        patches.append(_rectangle(i0 + first, i1, j0 + b, j0 + e))
+    return patches
+
+
+def _rectangle(ia: int, ib: int, ja: int, jb: int) -> np.ndarray:
+    return np.array([(ia, ja), (ib, ja), (ib, jb), (ia, jb)])
+
+
+def _add_pieces(ms: mujoco.MjSpec, grid: HeightGrid, area: tuple[int, int, int, int], mu: float) -> None:
+    """One static convex mesh geom per planar patch (:func:`_planar_patches`): the patch on
+    top; below it, parallel to it and ``PIECE_THICKNESS`` lower, the patch with every edge
+    moved ``PIECE_BEVEL`` outward. The union's top surface is the triangulated surface itself
+    (a piece's walls stay under its neighbours: they drop 0.2 m per m under the piece's
+    plane, the surface's slope changes by < 0.06 per cell up to 0.4 m roughness); a foot
+    overlapping a piece's edge meets a wall tilted 11 deg from the piece's plane."""
+    h, cell = grid.heights, grid.cell
+    for n, corners in enumerate(_planar_patches(h, area)):
+        top = np.column_stack(
+            [grid.x0 + cell * corners[:, 0], grid.y0 + cell * corners[:, 1], h[corners[:, 0], corners[:, 1]]]
+        )
+        # the patch's plane z = z0 + g . (xy - xy0), from its first three corners
+        e1, e2 = top[1] - top[0], top[2] - top[0]
+        normal = np.cross(e1, e2)
+        grad = -normal[:2] / normal[2]
+        # each vertex moves so that both adjacent edges move PIECE_BEVEL outward (a convex,
+        # counter-clockwise polygon: the outward normal of edge (p, q) is (q - p) rotated -90 deg)
+        xy = top[:, :2]
+        edges = np.roll(xy, -1, axis=0) - xy
+        out = np.column_stack([edges[:, 1], -edges[:, 0]])
+        out /= np.linalg.norm(out, axis=1, keepdims=True)
+        before, after = np.roll(out, 1, axis=0), out  # the edges ending and starting at a vertex
+        shift = PIECE_BEVEL * (before + after) / (1.0 + np.sum(before * after, axis=1, keepdims=True))
+        bottom_xy = xy + shift
+        bottom_z = top[:, 2] + shift @ grad - PIECE_THICKNESS
+        vertices = np.vstack([top, np.column_stack([bottom_xy, bottom_z])])
+        center = top.mean(axis=0)
+        mesh = ms.add_mesh(name=f"ground_piece{n}")
+        mesh.uservert = (vertices - center).ravel().tolist()
+        geom = ms.worldbody.add_geom(
+            name=f"ground_piece{n}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"ground_piece{n}",
+            pos=center.tolist(),
+            contype=1,
+            conaffinity=1,
+        )
+        geom.group = GROUND_GROUP
+        _set_contact(geom, mu)
 
 
 class MujocoWorld:
@@ -165,15 +292,23 @@ class MujocoWorld:
         self._urdf_text = text
         self.model, self.height_grid = build_model(spec, text)
         self.data = mujoco.MjData(self.model)
+        # Link placements between steps come from mj_kinematics, which also places every geom:
+        # on pieced ground (thousands of static geoms) that pass would cost as much as the step.
+        # A twin of the robot on flat ground (the same bodies, joints and order) takes the
+        # state and gives the same link placements at the robot's cost.
+        if self.height_grid is None:
+            self._kin_model, self._kin_data = self.model, self.data
+        else:
+            self._kin_model, _ = build_model(replace(spec, terrain=TerrainSpec()), text)
+            self._kin_data = mujoco.MjData(self._kin_model)
         self._index(joint_names)
         self._pushes = tuple(spec.pushes)
         for push in self._pushes:
             if push.link not in self._body_of_link:
                 raise WalkctlError(f"perturbations.pushes: no link {push.link!r}; links are {sorted(self.link_names)}")
         self._push_bodies: set[int] = set()
-        self._kinematics_step = -1
         mujoco.mj_forward(self.model, self.data)
-        self._kinematics_step = 0
+        self._kinematics_step = 0 if self._kin_data is self.data else -1  # the twin: not yet
 
     # --- building ------------------------------------------------------------------------------
 
@@ -202,7 +337,8 @@ class MujocoWorld:
         self.effort_limit_by_name = {n: limits[n] for n in by_name}
         self.effort_limit = np.array([limits[n] for n in self.joint_names])
         self._neg_effort_limit = -self.effort_limit
-        self._ground_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+        #: the ground's geoms (the plane, or the pieces and the height field): the world body's
+        self._is_ground_geom = m.geom_bodyid == 0
         self._foot_bodies = {self._body_of_link[n]: n for n in FOOT_LINKS}
         servo = self.spec.servo_gains or {}
         self._servo_mask = np.array([n in servo for n in self.joint_names])
@@ -243,7 +379,7 @@ class MujocoWorld:
         d.qpos[2] += lift + clearance
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
-        self._kinematics_step = self.step_count
+        self._kinematics_step = self.step_count if self._kin_data is d else -1
         self._servo_target = np.asarray(joint_positions, float).copy()
 
     # --- the loop ------------------------------------------------------------------------------
@@ -255,9 +391,11 @@ class MujocoWorld:
         """``mj_step`` leaves ``xpos``/``xquat`` at the state *before* its integration: bring
         the link placements to the current ``qpos`` (once per step, when asked)."""
         if self._kinematics_step != self.step_count:
-            mujoco.mj_kinematics(self.model, self.data)
+            if self._kin_data is not self.data:
+                self._kin_data.qpos[:] = self.data.qpos
+            mujoco.mj_kinematics(self._kin_model, self._kin_data)
             self._kinematics_step = self.step_count
-        return self.data
+        return self._kin_data
 
     def observe(self) -> Observation:
         """True state (sensor noise and delay are added by the caller), in PyBullet's frames:
@@ -334,13 +472,13 @@ class MujocoWorld:
     def _ground_contacts(self):
         """(contact index, robot body) of the last step's robot-ground contacts."""
         m, d = self.model, self.data
-        ground = self._ground_geom
+        ground = self._is_ground_geom
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom1), int(c.geom2)
-            if g1 == ground:
+            if ground[g1]:
                 yield i, int(m.geom_bodyid[g2])
-            elif g2 == ground:
+            elif ground[g2]:
                 yield i, int(m.geom_bodyid[g1])
 
     def non_foot_ground_contacts(self) -> list[str]:
