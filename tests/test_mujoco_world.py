@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import mujoco
@@ -174,6 +175,33 @@ def test_pd_held_robot_stands(model: RobotModel) -> None:
         assert all(c.dist > -0.001 for c in contacts)  # < 1 mm penetration
 
 
+def test_rough_ground_contacts_are_the_surface(model: RobotModel) -> None:
+    """A PD-held robot dropped onto rough ground (fully rough at x = 3 m): every robot-ground
+    contact's normal is within 15 deg of vertical (the surface tilts < 6 deg there; the height
+    field's prism walls gave horizontal normals), penetration < 2 mm, the soles carry the
+    weight, nothing else touches the ground."""
+    gains = upper_body_servo_gains(model.joint_names) | {n: (3000.0, 60.0) for n in model.joint_names if "_leg_" in n}
+    terrain = TerrainSpec(kind="rough", amplitude=0.088, wavelength=2.0, seed=0)
+    spec = WorldSpec(
+        urdf_path=model.urdf_path, servo_gains=gains, terrain=terrain, extent_x=(-3.0, 8.0), extent_y=(-2.0, 2.0)
+    )
+    q0 = model.standing_configuration()
+    with MujocoWorld(spec, model.joint_names) as world:
+        world.reset(q0[7:], base_xy=(3.0, 0.0))
+        normal_z, forces = [], []
+        for k in range(1500):
+            world.step(np.zeros(len(model.joint_names)))
+            d = world.data
+            for i, _ in world._ground_contacts():
+                normal_z.append(abs(d.contact[i].frame[2]))
+                assert d.contact[i].dist > -0.002
+            if k >= 1000:
+                forces.append(sum(world.foot_contact_forces().values()))
+                assert world.non_foot_ground_contacts() == []
+        assert normal_z and min(normal_z) > math.cos(math.radians(15))
+        assert np.mean(forces) / (model.total_mass * 9.81) == pytest.approx(1.0, abs=0.02)
+
+
 def _linear_momentum(model: RobotModel, world) -> np.ndarray:
     q, v = state_from_observation(world.observe())
     pin.centerOfMass(model.model, model.data, q, v)
@@ -251,8 +279,9 @@ def test_torque_clip_and_servo_as_pybullet(model: RobotModel) -> None:
     ],
 )
 def test_height_field_is_the_terrain(model: RobotModel, terrain: TerrainSpec) -> None:
-    """The height field's vertices are terrain.py's heights; between them the surface is
-    PyBullet's (the same triangles up to their diagonal) and the bilinear height_at within 1 mm."""
+    """The ground's vertices (a ray down on the ground geoms: the bevelled pieces, and the
+    height field beyond them) are terrain.py's heights; between them the surface is PyBullet's
+    (the same triangles, the same diagonal) and the bilinear height_at within 1 mm."""
     spec = WorldSpec(urdf_path=model.urdf_path, terrain=terrain, extent_x=(-3.0, 8.0), extent_y=(-2.0, 2.0))
     rng = np.random.default_rng(0)
     with MujocoWorld(spec, model.joint_names) as mj, World(spec, model.joint_names) as pb:

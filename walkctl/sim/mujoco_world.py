@@ -63,7 +63,7 @@ PIECE_THICKNESS, PIECE_BEVEL = 0.010, 0.050
 #: height field elsewhere: MuJoCo places every geom every step, and the whole rough surface
 #: would be 360 000 pieces. Slope ground is a few pieces over the whole grid.
 ROUGH_PIECES_X, ROUGH_PIECES_HALF_WIDTH = (-2.0, 16.0), 0.6
-#: [m] how far below the surface the height field is sunk where pieces cover it
+#: [m] where pieces cover it, the height field is sunk this far below the ground's lowest point
 _HFIELD_SUNK = 0.05
 #: ground geoms' group (for rays that should see the ground only)
 GROUND_GROUP = 3
