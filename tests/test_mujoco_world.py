@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import mujoco
@@ -16,7 +17,7 @@ from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim.base import TerrainSpec, WorldSpec
 from walkctl.sim.base import World as WorldProtocol
 from walkctl.sim.engines import make_world
-from walkctl.sim.mujoco_world import MujocoWorld
+from walkctl.sim.mujoco_world import GROUND_GROUP, MujocoWorld
 from walkctl.sim.perturbations import Push
 from walkctl.sim.servo import upper_body_servo_gains
 from walkctl.sim.world import World
@@ -174,6 +175,29 @@ def test_pd_held_robot_stands(model: RobotModel) -> None:
         assert all(c.dist > -0.001 for c in contacts)  # < 1 mm penetration
 
 
+def test_rough_ground_contacts_are_the_surface(model: RobotModel) -> None:
+    """A PD-held robot dropped onto rough ground (fully rough at x = 3.5 m, the feet 5 mm
+    apart in height): while it lands (0.2 s) every robot-ground contact's normal is within
+    20 deg of vertical (the surface tilts ~2 deg there, a piece's bevel 11 deg more; the height
+    field's prism walls gave horizontal normals) and only the feet touch. Known limit (docs/
+    engines.md): landing on a sole edge without a controller the sole sinks ~9 mm, near the
+    pieces' 10 mm thickness, and once the robot topples (0.2-0.4 s) wall normals come back."""
+    gains = upper_body_servo_gains(model.joint_names) | {n: (3000.0, 60.0) for n in model.joint_names if "_leg_" in n}
+    terrain = TerrainSpec(kind="rough", amplitude=0.088, wavelength=2.0, seed=0)
+    spec = WorldSpec(
+        urdf_path=model.urdf_path, servo_gains=gains, terrain=terrain, extent_x=(-3.0, 8.0), extent_y=(-2.0, 2.0)
+    )
+    q0 = model.standing_configuration()
+    with MujocoWorld(spec, model.joint_names) as world:
+        world.reset(q0[7:], base_xy=(3.5, 0.0))
+        normal_z = []
+        for _ in range(200):
+            world.step(np.zeros(len(model.joint_names)))
+            normal_z += [abs(world.data.contact[i].frame[2]) for i, _ in world._ground_contacts()]
+            assert world.non_foot_ground_contacts() == []
+        assert normal_z and min(normal_z) > math.cos(math.radians(20))
+
+
 def _linear_momentum(model: RobotModel, world) -> np.ndarray:
     q, v = state_from_observation(world.observe())
     pin.centerOfMass(model.model, model.data, q, v)
@@ -251,8 +275,9 @@ def test_torque_clip_and_servo_as_pybullet(model: RobotModel) -> None:
     ],
 )
 def test_height_field_is_the_terrain(model: RobotModel, terrain: TerrainSpec) -> None:
-    """The height field's vertices are terrain.py's heights; between them the surface is
-    PyBullet's (the same triangles up to their diagonal) and the bilinear height_at within 1 mm."""
+    """The ground's vertices (a ray down on the ground geoms: the bevelled pieces, and the
+    height field beyond them) are terrain.py's heights; between them the surface is PyBullet's
+    (the same triangles, the same diagonal) and the bilinear height_at within 1 mm."""
     spec = WorldSpec(urdf_path=model.urdf_path, terrain=terrain, extent_x=(-3.0, 8.0), extent_y=(-2.0, 2.0))
     rng = np.random.default_rng(0)
     with MujocoWorld(spec, model.joint_names) as mj, World(spec, model.joint_names) as pb:
@@ -260,9 +285,15 @@ def test_height_field_is_the_terrain(model: RobotModel, terrain: TerrainSpec) ->
         grid = mj.height_grid
         np.testing.assert_array_equal(grid.heights, pb.height_grid.heights)
 
+        ground_only = np.zeros(6, np.uint8)
+        ground_only[GROUND_GROUP] = 1
+        hit_geom = np.zeros(1, np.int32)
+
         def mj_height(x: float, y: float) -> float:
             down = np.array([0.0, 0.0, -1.0])
-            return 10.0 - mujoco.mj_rayHfield(mj.model, mj.data, mj._ground_geom, np.array([x, y, 10.0]), down)
+            distance = mujoco.mj_ray(mj.model, mj.data, np.array([x, y, 10.0]), down, ground_only, 1, -1, hit_geom)
+            assert mj.model.geom_bodyid[hit_geom[0]] == 0
+            return 10.0 - distance
 
         nx, ny = grid.heights.shape
         for i, j in zip(rng.integers(1, nx - 1, 50), rng.integers(1, ny - 1, 50), strict=True):
