@@ -1,7 +1,10 @@
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
 from walkctl.robot.model import RobotModel
 
@@ -26,3 +29,22 @@ def random_joint_positions(model: RobotModel, rng: np.random.Generator) -> np.nd
 def random_quaternion_xyzw(rng: np.random.Generator) -> np.ndarray:
     q = rng.normal(size=4)
     return q / np.linalg.norm(q)
+
+
+def tiny_stand_experiment(tmp_path: Path, duration: float) -> Path:
+    """A standing robot pushed forward from 0.1 s for 0.3 s (force 0: swept), ``duration``
+    simulated seconds: a sweep trial of a few seconds."""
+    path = tmp_path / "tiny.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "tiny",
+                "duration": duration,
+                "controller": {"mode": "stand"},
+                "perturbations": {
+                    "pushes": [{"start": 0.1, "duration": 0.3, "force": [0.0, 0.0, 0.0], "link": "pelvis"}]
+                },
+            }
+        )
+    )
+    return path

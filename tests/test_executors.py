@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
+from conftest import tiny_stand_experiment
 
 from walkctl import WalkctlError
 from walkctl.sweep.bisect import Bisection
@@ -299,21 +299,7 @@ def test_bad_executor_choices_exit_2(tmp_path: Path) -> None:
 
 
 def _tiny(tmp_path: Path) -> Path:
-    """Standing, pushed forward at 0.1 s for 0.3 s; 1 s simulated: a trial takes a few seconds."""
-    path = tmp_path / "tiny.yaml"
-    path.write_text(
-        yaml.safe_dump(
-            {
-                "name": "tiny",
-                "duration": 1.0,
-                "controller": {"mode": "stand"},
-                "perturbations": {
-                    "pushes": [{"start": 0.1, "duration": 0.3, "force": [0.0, 0.0, 0.0], "link": "pelvis"}]
-                },
-            }
-        )
-    )
-    return path
+    return tiny_stand_experiment(tmp_path, 1.0)
 
 
 def _tiny_sweep(tmp_path: Path):

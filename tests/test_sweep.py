@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import tiny_stand_experiment
 
 from walkctl.sweep.bisect import Bisection
 from walkctl.sweep.runner import TRIALS_FILE, SweepRunner, TrialLog
@@ -135,20 +136,7 @@ def test_suite_rows_apply_lists_and_coefficients() -> None:
 
 
 def _tiny(tmp_path: Path) -> Path:
-    path = tmp_path / "tiny.yaml"
-    path.write_text(
-        yaml.safe_dump(
-            {
-                "name": "tiny",
-                "duration": 1.5,
-                "controller": {"mode": "stand"},
-                "perturbations": {
-                    "pushes": [{"start": 0.1, "duration": 0.3, "force": [0.0, 0.0, 0.0], "link": "pelvis"}]
-                },
-            }
-        )
-    )
-    return path
+    return tiny_stand_experiment(tmp_path, 1.5)
 
 
 def _spawned_workers() -> set[int]:

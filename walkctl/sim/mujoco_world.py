@@ -36,8 +36,9 @@ import numpy as np
 from walkctl import WalkctlError
 from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
-from walkctl.sim.base import FOOT_LINKS, TerrainSpec, WorldSpec
+from walkctl.sim.base import FOOT_LINKS, TerrainSpec, WorldSpec, sole_corners_in_foot
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
+from walkctl.sim.servo import JointDrive
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 
 #: friction coefficient above which a run is not honest (the reference's foot mu is 1.5)
@@ -283,7 +284,6 @@ class MujocoWorld:
         self.dt = spec.timestep
         self.time = 0.0
         self.step_count = 0
-        self._rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x70]))
         if spec.gui:
             raise WalkctlError("--gui is PyBullet's; the MuJoCo world runs headless")
         text = Path(spec.urdf_path).read_text()
@@ -336,27 +336,18 @@ class MujocoWorld:
         limits = _urdf_effort_limits(self._urdf_text)
         self.effort_limit_by_name = {n: limits[n] for n in by_name}
         self.effort_limit = np.array([limits[n] for n in self.joint_names])
-        self._neg_effort_limit = -self.effort_limit
         #: the ground's geoms (the plane, or the pieces and the height field): the world body's
         self._is_ground_geom = m.geom_bodyid == 0
         self._foot_bodies = {self._body_of_link[n]: n for n in FOOT_LINKS}
-        servo = self.spec.servo_gains or {}
-        self._servo_mask = np.array([n in servo for n in self.joint_names])
-        self._any_servo = bool(self._servo_mask.any())
-        self._servo_kp = np.array([servo.get(n, (0.0, 0.0))[0] for n in self.joint_names])
-        self._servo_kd = np.array([servo.get(n, (0.0, 0.0))[1] for n in self.joint_names])
-        self._servo_target = np.zeros(len(self.joint_names))
-        self._servo_buffers = (np.empty(len(self.joint_names)), np.empty(len(self.joint_names)))
-        self._sole_corners = {n: self._sole_corners_in_foot(n) for n in FOOT_LINKS}
+        self.drive = JointDrive(
+            self.joint_names,
+            self.effort_limit,
+            dict(self.spec.servo_gains or {}),
+            self.spec.torque_noise_nm,
+            self.spec.seed,
+        )
+        self._sole_corners = {n: sole_corners_in_foot(self._urdf_text, n) for n in FOOT_LINKS}
         self._force6 = np.zeros(6)
-
-    def _sole_corners_in_foot(self, link: str) -> np.ndarray:
-        """The 4 bottom corners (4, 3) of a foot's collision box, in the foot link frame."""
-        root = ET.fromstring(self._urdf_text)
-        col = root.find(f"link[@name='{link}']/collision")
-        center = np.array([float(x) for x in col.find("origin").get("xyz").split()])
-        half = np.array([float(x) for x in col.find("geometry/box").get("size").split()]) / 2
-        return np.array([center + [sx * half[0], sy * half[1], -half[2]] for sx in (-1, 1) for sy in (-1, 1)])
 
     def reset(
         self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0005
@@ -380,7 +371,7 @@ class MujocoWorld:
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
         self._kinematics_step = self.step_count if self._kin_data is d else -1
-        self._servo_target = np.asarray(joint_positions, float).copy()
+        self.drive.hold(joint_positions)
 
     # --- the loop ------------------------------------------------------------------------------
 
@@ -425,20 +416,11 @@ class MujocoWorld:
         servos add their PD on the upper body; noise is added; the sum is clipped to the URDF
         effort limits. Returns the torques applied [N m]."""
         m, d = self.model, self.data
-        tau = np.array(commanded_torques, float)
-        if self._any_servo:
-            # tau += mask (kp (q* - q) - kd v), as the PyBullet world (same joint state: now)
-            servo, damping = self._servo_buffers
-            np.subtract(self._servo_target, d.qpos[self._qpos_idx], out=servo)
-            servo *= self._servo_kp
-            np.multiply(self._servo_kd, d.qvel[self._qvel_idx], out=damping)
-            servo -= damping
-            servo *= self._servo_mask
-            tau += servo
-        if self.spec.torque_noise_nm > 0:
-            tau += self._rng.normal(0.0, self.spec.torque_noise_nm, tau.shape)
-        np.maximum(tau, self._neg_effort_limit, out=tau)  # = np.clip
-        np.minimum(tau, self.effort_limit, out=tau)
+        # the joint state now, as the PyBullet world reads it for the servo
+        if self.drive.needs_joint_state:
+            tau = self.drive.torques(commanded_torques, d.qpos[self._qpos_idx], d.qvel[self._qvel_idx])
+        else:
+            tau = self.drive.torques(commanded_torques, None, None)
         d.ctrl[self._ctrl_idx] = tau
         if self._pushes:
             # a push acts for its window only: clear last step's, write the active ones (at the
