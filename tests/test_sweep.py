@@ -132,6 +132,17 @@ def test_suite_rows_apply_lists_and_coefficients() -> None:
     assert all(r.paper is not None for r in suite.rows)
 
 
+def test_command_line_sets_apply_to_every_suite_row_and_win() -> None:
+    suite = load_suite(EXPERIMENTS / "tolerance.yaml", ["world.engine=mujoco", "duration=3"])
+    for row in suite.rows:
+        exp = row.experiment_at(row.low, 0)
+        assert exp.world.engine == "mujoco" and exp.duration == 3.0, row.name
+    plain = load_suite(EXPERIMENTS / "tolerance.yaml")
+    assert plain.rows[0].experiment_at(0, 0).world.engine == "pybullet"
+    # another setting is another row definition: a resumed sweep does not mix their trials
+    assert {r.fingerprint for r in suite.rows}.isdisjoint({r.fingerprint for r in plain.rows})
+
+
 # --- the command line --------------------------------------------------------------------
 
 

@@ -138,10 +138,10 @@ def sweep(
     try:
         if target.is_file() and is_suite_file(target):
             given = [n for n, v in (("--param", param), ("--low", low), ("--high", high), ("--tolerance", tolerance))
-                     if v is not None] + (["--set"] if set_ else []) + (["--seeds"] if seeds != 1 else [])  # fmt: skip
+                     if v is not None] + (["--seeds"] if seeds != 1 else [])  # fmt: skip
             if given:
                 _fail(f"{target} is a suite file (it has rows:); {', '.join(given)} belong in its rows")
-            plan = load_suite(target)
+            plan = load_suite(target, set_ or [])
         else:
             missing = [n for n, v in (("--param", param), ("--low", low), ("--high", high)) if v is None]
             if missing:

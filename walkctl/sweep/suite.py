@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -186,7 +187,11 @@ def _base_experiment(name: str, suite_path: Path) -> Path:
     return resolve_experiment(base) or base
 
 
-def load_suite(path: Path) -> Sweep:
+def load_suite(path: Path, overrides: Sequence[str] = ()) -> Sweep:
+    """The suite file's rows, each bisected on its base experiment with the suite's ``set``,
+    the row's ``set`` and then ``overrides`` (``--set PATH=VALUE`` from the command line, for
+    every row: ``--set world.engine=mujoco`` runs the whole suite in MuJoCo) applied."""
+    command_line = dict(parse_override(assignment) for assignment in overrides)
     try:
         tree = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -214,7 +219,7 @@ def load_suite(path: Path) -> Sweep:
             _resolve_row(
                 row.name,
                 base,
-                {**suite.set, **row.set},
+                {**suite.set, **row.set, **command_line},
                 row.param,
                 row.low,
                 row.high,
