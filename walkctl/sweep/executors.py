@@ -133,6 +133,10 @@ class LocalExecutor:
                 process.terminate()
         for process in processes:
             process.join(timeout=5)
+        for process in processes:  # one that did not end on SIGTERM in time (a loaded machine)
+            if process.is_alive():
+                process.kill()
+                process.join(timeout=5)
         pool.shutdown(wait=False, cancel_futures=True)
 
 
