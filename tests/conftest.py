@@ -48,3 +48,20 @@ def tiny_stand_experiment(tmp_path: Path, duration: float) -> Path:
         )
     )
     return path
+
+
+def synthetic_summary(fell: bool, fall_time: float, run_time: float = 10.0) -> dict:
+    """A run's summary, as a sweep trial returns it, without a simulation: fell at
+    ``fall_time`` or survived ``run_time`` seconds."""
+    return {
+        "fell": fell,
+        "fall_time": fall_time if fell else None,
+        "fall_reason": "synthetic" if fell else None,
+        "sim_time": fall_time if fell else run_time,
+        "real_time_factor": 1.0,
+        "mean_velocity": [0.0, 0.0],
+        "distance": [0.0, 0.0],
+        "steps_taken": 0,
+        "max_torque_ratio": 0.5,
+        "qp_failures": 0,
+    }

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import tiny_stand_experiment
+from conftest import synthetic_summary, tiny_stand_experiment
 
 from walkctl import WalkctlError
 from walkctl.sweep.bisect import Bisection
@@ -34,18 +34,7 @@ def outcome(tree: dict, source: str) -> dict:
     """Monotone in the pelvis mass, with a limit that depends on the seed (every seed counts)."""
     kg = tree["robot"]["added_mass"]["pelvis"]
     fell = kg > 7.3 + 0.15 * tree["seed"]
-    return {
-        "fell": fell,
-        "fall_time": 2.0 if fell else None,
-        "fall_reason": "synthetic" if fell else None,
-        "sim_time": 2.0 if fell else 10.0,
-        "real_time_factor": 1.0,
-        "mean_velocity": [0.0, 0.0],
-        "distance": [0.0, 0.0],
-        "steps_taken": 0,
-        "max_torque_ratio": 0.5,
-        "qp_failures": 0,
-    }
+    return synthetic_summary(fell, 2.0)
 
 
 def slow_outcome(tree: dict, source: str) -> dict:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import tiny_stand_experiment
+from conftest import synthetic_summary, tiny_stand_experiment
 
 from walkctl.sweep.bisect import Bisection
 from walkctl.sweep.runner import TRIALS_FILE, SweepRunner, TrialLog
@@ -33,18 +33,7 @@ def synthetic_trial(tree: dict, source: str) -> dict:
     limit = LIMIT_KG + 0.1 * tree["seed"]
     fell = kg > limit
     time.sleep(0.01)
-    return {
-        "fell": fell,
-        "fall_time": 3.0 if fell else None,
-        "fall_reason": "synthetic" if fell else None,
-        "sim_time": 3.0 if fell else 10.0,
-        "real_time_factor": 1.0,
-        "mean_velocity": [0.0, 0.0],
-        "distance": [0.0, 0.0],
-        "steps_taken": 0,
-        "max_torque_ratio": 0.5,
-        "qp_failures": 0,
-    }
+    return synthetic_summary(fell, 3.0)
 
 
 def _mass_sweep(seeds: int = 2):
