@@ -238,3 +238,44 @@ def test_com_jacobian_and_bias_against_finite_differences(model: RobotModel, see
     com = [model.com(_along(model, state.q, state.v, t)) for t in (-h, 0.0, h)]
     np.testing.assert_allclose(state.jacobian_com @ state.v, (com[2] - com[0]) / (2 * h), atol=1e-7)
     np.testing.assert_allclose(state.bias_com, (com[2] - 2 * com[1] + com[0]) / h**2, atol=2e-4)
+
+
+def test_internal_wrench_form_prices_only_the_internal_directions(model: RobotModel) -> None:
+    """On a real double-support state: the form is symmetric PSD of rank 6 (12 wrench
+    coordinates - 6 of the net wrench), and zero exactly on the force distribution's own splits
+    D^-1 G^T y, so adding such a split to any wrench leaves the penalty unchanged."""
+    from walkctl.control.wbc.terms.internal_wrench import internal_wrench_hessian, wrench_to_com_map
+
+    state = _state(model, 4, speed=0.05)
+    com = state.position_com_in_world
+    soles = state.transform_sole_to_world
+    grasp = np.hstack([wrench_to_com_map(soles[s].rotation, soles[s].translation - com) for s in SIDES])
+    diagonal = np.repeat([3e-6, 7e-6], 6)
+    Q = internal_wrench_hessian(grasp, diagonal)
+    np.testing.assert_allclose(Q, Q.T, atol=0.0)
+    eigenvalues = np.linalg.eigvalsh(Q / diagonal.max())
+    assert eigenvalues.min() > -1e-9
+    assert int(np.sum(eigenvalues > 1e-6)) == 6
+    rng = np.random.default_rng(0)
+    split = (grasp / diagonal).T @ rng.normal(size=6)  # D^-1 G^T y
+    assert np.max(np.abs(Q @ split)) < 1e-9 * np.max(np.abs(Q)) * np.max(np.abs(split))
+    lam = rng.normal(size=12) * 100.0
+    assert np.isclose((lam + split) @ Q @ (lam + split), lam @ Q @ lam, rtol=1e-9)
+    # the map itself: a sole force at r from the CoM makes the moment r x f
+    X = wrench_to_com_map(np.eye(3), np.array([0.1, 0.2, -1.0]))
+    f = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(X @ np.r_[f, 0, 0, 0], np.r_[f, np.cross([0.1, 0.2, -1.0], f)])
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_default_settings_reach_the_exact_torques_in_double_support(model: RobotModel, seed: int) -> None:
+    """Issue #13: with eps 1e-5 and no internal-wrench penalty OSQP stopped along the flat
+    squeeze direction, tens of N m from the optimum (on these two states 4.0 and 2.3 N m). The
+    defaults land within 1 N m of the same QP solved to 1e-10 with polishing."""
+    state = _state(model, seed, speed=0.05)
+    request = replace(_request("double", np.random.default_rng(seed)), contact_damping=40.0)
+    default = WholeBodyController(model, friction=0.8)
+    exact = WholeBodyController(model, friction=0.8, params=replace(WbcParams(), qp=TIGHT.qp))
+    result, reference = default.solve(state, request), exact.solve(state, request)
+    assert result.solved and reference.solved
+    assert np.max(np.abs(result.torques - reference.torques)) < 1.0

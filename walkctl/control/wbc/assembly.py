@@ -5,9 +5,9 @@ needs the values at the fixed sparsity pattern (``Px``, ``Ax``) and the vectors 
 ``u``. ``Assembly`` computes exactly those numbers from the same terms, on preallocated buffers:
 
   - ``Px``, ``q``: ``Assembly`` is the tasks' ``ObjectiveSink`` on the fast path. The Hessian
-    lives in the 18 x 18 acceleration block (Jacobian rows and diagonals there) and on the
-    wrench diagonal (diagonal rows there); each block is added in the tasks' order, then ``Px``
-    is one gather.
+    lives in the 18 x 18 acceleration block (Jacobian rows and diagonals there) and in the
+    12 x 12 wrench block (diagonal rows and quadratic forms there); each block is added in the
+    tasks' order, then ``Px`` is one gather.
   - ``Ax``: every pattern entry of the constraint matrix is either a constant (cone, identity
     rows, zeros) or an entry of M or of a sole Jacobian, possibly negated. Which one is found
     once, by building the constraints of a state whose M and Jacobians hold distinct integer
@@ -71,16 +71,18 @@ class Assembly:
         self._src_j = {s: self._a_src[offsets[1 + i] : offsets[2 + i]] for i, s in enumerate(SIDES)}
         self.Ax = np.empty(len(a_rows))
 
-        # --- P, q: the pattern's entries in [acceleration block (nq x nq), wrench diagonal] --------
+        # --- P, q: the pattern's entries in [acceleration block (nq x nq), wrench block (nw x nw)] ---
+        nw = L.n - nq
         in_block = (p_rows < nq) & (p_cols < nq)
-        on_wrench_diag = (p_rows == p_cols) & (p_rows >= nq)
-        if not np.all(in_block | on_wrench_diag):
-            raise AssertionError("Hessian pattern entries outside the acceleration block and the wrench diagonal")
-        self._p_index = np.where(in_block, p_rows * nq + p_cols, nq * nq + p_rows - nq)
-        self._p_src = np.empty(nq * nq + 6 * len(SIDES))
+        in_wrench_block = (p_rows >= nq) & (p_cols >= nq)
+        if not np.all(in_block | in_wrench_block):
+            raise AssertionError("Hessian pattern entries outside the acceleration and the wrench blocks")
+        self._p_index = np.where(in_block, p_rows * nq + p_cols, nq * nq + (p_rows - nq) * nw + p_cols - nq)
+        self._p_src = np.empty(nq * nq + nw * nw)
         self._hqq = self._p_src[: nq * nq].reshape(nq, nq)
         self._hqq_diag = self._hqq.reshape(-1)[:: nq + 1]  # a view of the block's diagonal
-        self._hww = self._p_src[nq * nq :]
+        self._hww_block = self._p_src[nq * nq :].reshape(nw, nw)
+        self._hww = self._hww_block.reshape(-1)[:: nw + 1]  # a view of the wrench block's diagonal
         self.Px = np.empty(len(p_rows))
         self.q = np.zeros(L.n)
         # task rows (CoM: 3, foot: 6) over all the variables, zero on the wrenches; their
@@ -124,6 +126,13 @@ class Assembly:
         if target is not None:
             gradient += (-2.0 * weight) * target
 
+    def quadratic(self, columns: slice, Q: np.ndarray) -> None:
+        nq = self.nq
+        if columns.start < nq:
+            raise ValueError(f"quadratic form on {columns}: only the wrench columns take one")
+        part = slice(columns.start - nq, columns.stop - nq)
+        self._hww_block[part, part] += 2.0 * Q
+
     def _diagonal(self, columns: slice) -> tuple[np.ndarray, np.ndarray]:
         """Views of the Hessian's diagonal and of q at these columns (acceleration block or wrenches)."""
         nq = self.nq
@@ -150,6 +159,7 @@ class Assembly:
         for task in self.problem.tasks:
             task.write(state, request, relaxed, self)
         self._hqq += 0.0  # as the dense build: no negative zeros
+        self._hww_block += 0.0
         self.q += 0.0
         self._p_src.take(self._p_index, out=self.Px)
 

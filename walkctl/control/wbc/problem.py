@@ -22,6 +22,7 @@ from walkctl.control.wbc.terms.contact_acceleration import ContactAcceleration
 from walkctl.control.wbc.terms.contact_wrench import ContactWrench
 from walkctl.control.wbc.terms.floating_base_dynamics import FloatingBaseDynamics
 from walkctl.control.wbc.terms.force_distribution import WrenchRegularization
+from walkctl.control.wbc.terms.internal_wrench import InternalWrench
 from walkctl.control.wbc.terms.joint_position_limits import JointPositionLimits
 from walkctl.control.wbc.terms.joint_torque_limits import JointTorqueLimits
 from walkctl.control.wbc.terms.relaxed_contact import RelaxedContact
@@ -50,6 +51,9 @@ class DenseObjective:
         A[:, columns] = np.eye(k)
         self._add(TaskRows(A, np.zeros(k) if target is None else target), weight)
 
+    def quadratic(self, columns: slice, Q: np.ndarray) -> None:
+        self.H[columns, columns] += 2.0 * Q
+
     def _add(self, rows: TaskRows, weight: float) -> None:
         self.blocks.append((rows, weight))
         objective = weighted(rows, weight)
@@ -68,6 +72,13 @@ class WbcProblem:
             AccelerationRegularization(layout, w.acceleration_regularization),
             WrenchRegularization(
                 layout, w.wrench_regularization, w.force_distribution, params.force_distribution_min_distance
+            ),
+            InternalWrench(
+                layout,
+                w.internal_wrench,
+                w.wrench_regularization,
+                w.force_distribution,
+                params.force_distribution_min_distance,
             ),
             SwingFoot(w.swing_foot),
             RelaxedContact(w.relaxed_contact),

@@ -4,7 +4,9 @@ A **task** is a weighted least-squares block  w ||A x - b||^2  on x (``layout.py
 its rows by calling an ``ObjectiveSink`` once per block, in one of two shapes:
 
 - ``jacobian_rows(J, b, w)``: A = J's columns of the variables (the base and the legs), b;
-- ``diagonal_rows(columns, b, w)``: A = identity on a contiguous slice of x (b = None: zero).
+- ``diagonal_rows(columns, b, w)``: A = identity on a contiguous slice of x (b = None: zero);
+- ``quadratic(columns, Q)``: the form x[columns]^T Q x[columns] of a symmetric PSD Q (a cost
+  that is not a list of rows, such as ``internal_wrench.InternalWrench``; wrench columns only).
 
 The sink decides what to do with them: ``problem.DenseObjective`` builds the dense
 H = 2 A^T W A, c = -2 A^T W b of the readable reference, ``assembly.Assembly`` adds the same
@@ -55,6 +57,9 @@ class ObjectiveSink(Protocol):
 
     def diagonal_rows(self, columns: slice, target: np.ndarray | None, weight: float) -> None:
         """w ||x[columns] - target||^2 (target None: zero)."""
+
+    def quadratic(self, columns: slice, Q: np.ndarray) -> None:
+        """x[columns]^T Q x[columns] for a symmetric positive semi-definite Q (H += 2 Q)."""
 
 
 class Task(Protocol):
