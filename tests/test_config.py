@@ -69,6 +69,41 @@ def _write(tmp_path: Path, text: str) -> Path:
             "perturbations.pushes.0.link: no link 'nose'",
         ),
         ("name: x\nduration: 1\ncontroller: {mode: run}\n", "controller.mode: Input should be 'walk' or 'stand'"),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{start: 0, at_step: 2, duration: 1, force: [1, 0, 0]}]}\n",
+            "either start (s) or at_step (+ phase), not both or neither",
+        ),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{duration: 1, force: [1, 0, 0]}]}\n",
+            "either start (s) or at_step (+ phase), not both or neither",
+        ),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{start: 0, phase: 0.5, duration: 1, force: [1, 0, 0]}]}\n",
+            "phase places a push in a step: it needs at_step",
+        ),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{start: 0, duration: 1, force: [1, 0, 0], magnitude: 5,"
+            " direction_deg: 0}]}\n",
+            "either force [fx, fy, fz] or magnitude + direction_deg",
+        ),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{start: 0, duration: 1}]}\n",
+            "either force [fx, fy, fz] or magnitude + direction_deg",
+        ),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{start: 0, duration: 1, magnitude: 5}]}\n",
+            "magnitude and direction_deg go together",
+        ),
+        (
+            "name: x\nduration: 1\nperturbations: {pushes: [{at_step: 1, phase: 1.0, duration: 1, force: [1, 0, 0]}]}"
+            "\n",
+            "perturbations.pushes.0.phase: Input should be less than 1",
+        ),
+        (
+            "name: x\nduration: 1\ncontroller: {mode: stand}\n"
+            "perturbations: {pushes: [{at_step: 1, duration: 1, force: [1, 0, 0]}]}\n",
+            "there are no steps in controller.mode stand",
+        ),
         ("- a\n- b\n", "expected a mapping"),
         ("name: x\nduration: [1,\n", "not valid YAML at line"),
     ],

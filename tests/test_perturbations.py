@@ -188,3 +188,67 @@ def test_robot_without_torques_falls(model: RobotModel) -> None:
         assert world.observe().position_base_in_world[2] < 0.6
     finally:
         world.close()
+
+
+def test_gait_placed_push_begins_in_its_step_and_aims_in_the_heading_frame() -> None:
+    """A push at_step K, phase P begins when the controller reports single-support phase K
+    a fraction P in; magnitude + direction_deg are horizontal in the pelvis's heading frame at
+    that tick (here a pelvis turned 30 deg: direction 90 points at 120 deg in the world)."""
+    from walkctl.config import PushConfig
+    from walkctl.control.types import StepPhase
+    from walkctl.experiment import PushSchedule, heading_yaw
+
+    yaw = math.radians(30.0)
+    quat = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))  # x, y, z, w
+    added: list[Push] = []
+
+    class FakeWorld:
+        def add_push(self, push: Push) -> None:
+            added.append(push)
+
+    def obs(time: float) -> Observation:
+        z3 = np.zeros(3)
+        return Observation(time, np.zeros(1), np.zeros(1), z3, np.array(quat), z3, z3)
+
+    assert math.isclose(heading_yaw(obs(0.0)), yaw)
+    schedule = PushSchedule(
+        [
+            PushConfig(at_step=3, phase=0.4, duration=0.1, magnitude=50.0, direction_deg=90.0),
+            PushConfig(start=0.5, duration=0.2, force=(1.0, 2.0, 3.0)),  # already in the world
+        ]
+    )
+    assert schedule.begin(FakeWorld(), obs(0.1), None) == []
+    assert schedule.begin(FakeWorld(), obs(2.0), StepPhase(3, "left", 0.39)) != []  # the fixed one
+    assert added == []
+    texts = schedule.begin(FakeWorld(), obs(2.01), StepPhase(3, "left", 0.41))
+    assert len(texts) == 1 and "left foot swinging" in texts[0]
+    (push,) = added
+    assert push.start == 2.01 and push.duration == 0.1
+    np.testing.assert_allclose(
+        push.force_in_world, 50.0 * np.array([math.cos(math.radians(120.0)), math.sin(math.radians(120.0)), 0.0])
+    )
+    assert [e["index"] for e in schedule.applied] == [1, 0]
+    assert schedule.applied[1]["step"] == 3 and schedule.applied[1]["swing"] == "left"
+    assert schedule.pending == []
+
+
+def test_walking_push_at_step_lands_at_its_gait_time() -> None:
+    """End to end: step K = 3 begins at settle + shift + T/2 + 2 T (the fixed-period gait), the
+    push a fraction 0.2 of T later, with the left foot swinging (right stance on odd steps)."""
+    from walkctl import load_experiment, run_experiment
+
+    exp = load_experiment(
+        "walk",
+        [
+            "duration=3.0",
+            "controller.v_ref=[0.2,0]",
+            "perturbations.pushes=[{at_step: 3, phase: 0.2, duration: 0.1, magnitude: 40.0, direction_deg: 90.0}]",
+        ],
+    )
+    summary = run_experiment(exp, quiet=True)
+    (entry,) = summary["pushes"]
+    gains = exp.controller.to_params().gains.gait
+    T = exp.controller.step_period
+    assert math.isclose(entry["start"], gains.settle + gains.shift + T / 2 + 2 * T + 0.2 * T, abs_tol=1e-9)
+    assert entry["swing"] == "left" and entry["step"] == 3
+    assert abs(entry["force"][1] - 40.0) < 0.1 and abs(entry["force"][0]) < 1.0  # heading ~ 0

@@ -223,10 +223,38 @@ class ControllerConfig(_Frozen):
 
 
 class PushConfig(_Frozen):
-    start: float = Field(ge=0.0)
+    """A constant external force on a link for ``duration`` seconds.
+
+    When: ``start`` [s], or ``at_step: K`` with ``phase: P`` (the K-th single-support phase of
+    the walk, K = 0 the first, which lasts T/2; P in [0, 1) of that phase; P defaults to 0).
+    What: ``force`` [N, world frame], or ``magnitude`` [N] and ``direction_deg`` (horizontal,
+    in the robot's heading frame when the push starts: 0 forward, 90 left)."""
+
+    start: float | None = Field(default=None, ge=0.0)
+    at_step: int | None = Field(default=None, ge=0)
+    phase: float | None = Field(default=None, ge=0.0, lt=1.0)
     duration: float = Field(gt=0.0)
-    force: tuple[float, float, float]
+    force: tuple[float, float, float] | None = None
+    magnitude: float | None = Field(default=None, ge=0.0, le=1e5)
+    direction_deg: float | None = Field(default=None, ge=-360.0, le=360.0)
     link: str = "pelvis"
+
+    @model_validator(mode="after")
+    def _one_form_each(self) -> PushConfig:
+        if (self.start is None) == (self.at_step is None):
+            raise ValueError("a push has either start (s) or at_step (+ phase), not both or neither")
+        if self.phase is not None and self.at_step is None:
+            raise ValueError("phase places a push in a step: it needs at_step")
+        if (self.force is None) == (self.magnitude is None and self.direction_deg is None):
+            raise ValueError("a push has either force [fx, fy, fz] or magnitude + direction_deg, not both or neither")
+        if self.force is None and (self.magnitude is None or self.direction_deg is None):
+            raise ValueError("magnitude and direction_deg go together")
+        return self
+
+    @property
+    def fixed(self) -> bool:
+        """Known before the run: an absolute start and a world-frame force."""
+        return self.start is not None and self.force is not None
 
 
 class NoiseConfig(_Frozen):
@@ -261,6 +289,8 @@ class Experiment(_Frozen):
         for i, push in enumerate(self.perturbations.pushes):
             if push.link not in links:
                 raise ValueError(f"perturbations.pushes.{i}.link: no link {push.link!r}; links are {sorted(links)}")
+            if push.at_step is not None and self.controller.mode != "walk":
+                raise ValueError(f"perturbations.pushes.{i}.at_step: there are no steps in controller.mode stand")
         return self
 
     @property

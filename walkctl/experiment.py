@@ -75,7 +75,9 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
         terrain = TerrainSpec(kind="rough", amplitude=t.amplitude, wavelength=t.wavelength, seed=exp.seed)
     vx = abs(exp.controller.v_ref[0])
     reach = max(20.0, vx * exp.duration * 1.5 + 10.0)
-    pushes = tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes)
+    # pushes known before the run go to the world now; the others (placed in the gait or aimed
+    # in the heading frame) are resolved by the loop's PushSchedule when they begin
+    pushes = tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes if p.fixed)
     return WorldSpec(
         urdf_path=model.urdf_path,
         engine=exp.world.engine,
@@ -92,6 +94,66 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
         servo_gains=upper_body_servo_gains(model.joint_names),
         gui=gui,
     )
+
+
+def heading_yaw(obs: Observation) -> float:
+    """The pelvis's heading [rad]: the yaw of its x axis projected on the ground."""
+    x, y, z, w = obs.quaternion_base_in_world_xyzw
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class PushSchedule:
+    """The experiment's pushes as they begin: each push's start is found (its ``start``, or
+    the tick the controller reports single-support phase ``at_step`` at ``phase`` or later),
+    its world-frame force is fixed then (``force``, or ``magnitude`` along ``direction_deg``
+    from the pelvis's heading at that tick), and what happened is kept for the summary (start,
+    force, the foot swinging). Pushes known before the run are already in the world; the
+    others are handed to it here, to act from this tick for their duration."""
+
+    def __init__(self, configs) -> None:
+        self.pending = list(enumerate(configs))
+        self.applied: list[dict[str, Any]] = []
+
+    def begin(self, world: World, obs: Observation, step_phase) -> list[str]:
+        """Start the pushes due at this tick (before ``world.step``); their event texts."""
+        texts = []
+        for item in list(self.pending):
+            i, cfg = item
+            if cfg.start is not None:
+                due = obs.time >= cfg.start - 1e-9
+            else:
+                due = step_phase is not None and (
+                    step_phase.index > cfg.at_step
+                    or (step_phase.index == cfg.at_step and step_phase.phase >= (cfg.phase or 0.0) - 1e-9)
+                )
+            if not due:
+                continue
+            self.pending.remove(item)
+            if cfg.force is not None:
+                force = tuple(float(f) for f in cfg.force)
+            else:
+                angle = heading_yaw(obs) + math.radians(cfg.direction_deg)
+                force = (cfg.magnitude * math.cos(angle), cfg.magnitude * math.sin(angle), 0.0)
+            if not cfg.fixed:
+                world.add_push(Push(obs.time, cfg.duration, force, cfg.link))
+            entry = {
+                "index": i,
+                "start": round(obs.time, 4),
+                "duration": cfg.duration,
+                "force": [round(f, 4) for f in force],
+                "link": cfg.link,
+                "step": step_phase.index if step_phase is not None else None,
+                "phase": round(step_phase.phase, 4) if step_phase is not None else None,
+                "swing": step_phase.swing if step_phase is not None else None,
+            }
+            self.applied.append(entry)
+            where = (
+                f", step {entry['step']} at phase {entry['phase']}, {entry['swing']} foot swinging"
+                if (step_phase is not None)
+                else ""
+            )
+            texts.append(f"push {i}: {entry['force']} N on {cfg.link} for {cfg.duration} s{where}")
+        return texts
 
 
 @dataclass
@@ -112,6 +174,7 @@ class Summary:
     mpc_ms: dict[str, float] = field(default_factory=dict)
     wbc_ms: dict[str, float] = field(default_factory=dict)
     qp_failures: int = 0
+    pushes: list[dict[str, Any]] = field(default_factory=list)  # as they began: PushSchedule
     recording: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
@@ -170,7 +233,7 @@ class ClosedLoop:
         self._start_xy = world.observe().position_base_in_world[:2].copy()
         self._half_tick = self.n_ticks // 2
         self._half_xy, self._half_time = self._start_xy.copy(), 0.0
-        self._pushes_seen: set[int] = set()
+        self._push_schedule = PushSchedule(exp.perturbations.pushes)
         self._k = 0  # ticks done
         self._wall = 0.0  # wall-clock seconds spent in step()
         self._obs_true = world.observe()
@@ -204,14 +267,13 @@ class ClosedLoop:
         fallen). Returns the number of ticks run. ``progress(sim_time, wall)`` every 100 ticks."""
         if self._summary.fell or n <= 0:
             return 0
-        exp, world, summary = self.exp, self.world, self._summary
+        world, summary = self.world, self._summary
         half_tick, half_xy, half_time = self._half_tick, self._half_xy, self._half_time
-        pushes_seen = self._pushes_seen
+        schedule = self._push_schedule if self._push_schedule.pending else None
         tick, mpc, wbc = self._tick, self._mpc, self._wbc
         max_ratio = self._max_ratio
         # loop invariants, looked up once (a tick is ~1 ms: attribute lookups show)
         recorder, sample = self.recorder, self.recorder_sample
-        pushes = exp.perturbations.pushes if recorder is not None else ()
         sensed = self.delay.push if self.delay.ticks else None
         noisy = self.noise.apply if self.noise.enabled else None
         compute, clock = self.controller.compute, time.perf_counter
@@ -244,12 +306,12 @@ class ClosedLoop:
                     summary.steps_taken += 1
                     if recorder is not None:
                         recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
-                for i, push in enumerate(pushes):
-                    if i not in pushes_seen and push.start <= obs_true.time < push.start + push.duration:
-                        pushes_seen.add(i)
-                        recorder.event(
-                            obs_true.time, f"push {i}: {list(push.force)} N on {push.link} for {push.duration} s"
-                        )
+                if schedule is not None:
+                    for text in schedule.begin(world, obs_true, out.step_phase):
+                        if recorder is not None:
+                            recorder.event(obs_true.time, text)
+                    if not schedule.pending:
+                        schedule = None
                 # the world works in the model's joint order (it was built with model.joint_names)
                 world.step(out.torques)
                 if recorder is not None and sample is not None:
@@ -284,6 +346,7 @@ class ClosedLoop:
         summary.max_torque_ratio = round(self._max_ratio, 4)
         summary.tick_ms = self._tick.summary()
         summary.mpc_ms, summary.wbc_ms = self._mpc.summary(False), self._wbc.summary(False)
+        summary.pushes = [dict(entry) for entry in self._push_schedule.applied]
         return summary
 
     def run(self, duration: float, progress: Callable[[float, float], None] | None = None) -> Summary:

@@ -26,7 +26,7 @@ from walkctl.control.lipm import acceleration as lipm_acceleration
 from walkctl.control.params import ControllerParams
 from walkctl.control.regulators import SpeedRegulator, orientation_pd, position_pd, yaw_rotation
 from walkctl.control.swing import SwingArc, minimum_jerk
-from walkctl.control.types import ControlOutput
+from walkctl.control.types import ControlOutput, StepPhase
 from walkctl.control.walking.ground import Footprint, GroundEstimator, plane_heights
 from walkctl.control.walking.swing import SwingFootControl, landing_rotation
 from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
@@ -232,6 +232,7 @@ class WalkController:
         touchdown = None
         mpc_ms = 0.0
         planned = None
+        step_phase = None
         if phase.mode is not Mode.WALK:
             request = self._standing(state, phase.mode, phase.time_in_mode)
         else:
@@ -244,6 +245,8 @@ class WalkController:
                     step.stance_footprint.add(state.transform_sole_to_world[step.stance].translation, sampled)
             planned, mpc_ms = self._plan_footsteps(state, step, now, phase.remaining)
             request = self._single_support(state, step, phase.time_in_mode)
+            duration = phase.time_in_mode + phase.remaining
+            step_phase = StepPhase(phase.step, other(phase.stance), min(phase.time_in_mode / duration, 1.0 - 1e-12))
         result = self.wbc.solve(state, request)
         total_ms = (time.perf_counter() - start) * 1e3
         return ControlOutput(
@@ -255,4 +258,5 @@ class WalkController:
             planned_footsteps_in_world=planned,
             swing_arc=self._step.arc if self._step is not None else None,
             touchdown=touchdown,
+            step_phase=step_phase,
         )
