@@ -191,7 +191,7 @@ class WbcWeights:
     )
     wrench_regularization: float = param(1e-7, "1/N^2", "every foot's wrench", ge=0.0)
     internal_wrench: float = param(
-        1e-4, "1/N^2", "double support: feet's wrenches off the distribution's split of their net wrench", ge=0.0
+        0.0, "1/N^2", "double support: feet's wrenches off the distribution's split of their net wrench", ge=0.0
     )
     acceleration_regularization: float = param(1e-3, "1/(m/s^2)^2", "base and leg accelerations", ge=0.0)
     relaxed_contact: float = param(
@@ -216,7 +216,7 @@ class WbcParams:
 
     weights: WbcWeights = param(WbcWeights(), "", "task weights")
     com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
-    qp: QPSettings = param(QPSettings(eps_abs=1e-7, eps_rel=1e-7), "", "OSQP settings of the exact and the relaxed QP")
+    qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the relaxed QP")
     joint_range_margin: float = param(0.05, "rad", "leg joints kept this far inside the URDF range", ge=0.0, le=0.5)
     min_knee_flexion: float = param(
         0.2, "rad", "knee lower bound, away from the stretched-leg singularity", ge=0.0, le=1.5
