@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from walkctl.config import ConfigError, load_experiment, parameter_rows
@@ -28,7 +29,7 @@ def test_every_parameter_is_settable_and_reaches_the_dataclasses() -> None:
         if isinstance(default, bool):
             value = not default
         elif isinstance(default, str):
-            value = "right" if default == "left" else "left"
+            value = {"left": "right", "right": "left", "osqp": "daqp", "daqp": "osqp"}[default]
         elif isinstance(default, tuple):
             value = [x + 0.05 for x in default]
         elif default is None:  # an optional setting left to the solver
@@ -62,12 +63,43 @@ def test_pd_gains_are_critically_damped_by_default() -> None:
         ("controller.mpc.limits.forward=abc", "controller.mpc.limits.forward: Input should be a valid number"),
         ("controller.gains.gait.first_stance=middle", "controller.gains.gait.first_stance: Input should be 'left'"),
         ("controller.gains.stand.com.kp=0", "controller.gains.stand.com.kp: Input should be greater than 0"),
+        ("controller.mpc.solver=gurobi", "controller.mpc.solver: Input should be 'osqp' or 'daqp'"),
+        ("controller.wbc.solver=qpoases", "controller.wbc.solver: Input should be 'osqp' or 'daqp'"),
+        # the footstep QP's OSQP settings were controller.mpc.solver until the solver became a choice
+        ("controller.mpc.solver.max_iter=100", "OSQP settings moved to controller.mpc.qp"),
+        ("controller.mpc.solver={eps_abs: 0.001}", "controller.mpc.solver: expected 'osqp' or 'daqp'"),
     ],
 )
 def test_bad_parameters_name_the_field(assignment: str, expected: str) -> None:
     with pytest.raises(ConfigError) as err:
         load_experiment(WALK, [assignment])
     assert expected in str(err.value)
+
+
+def test_solvers_reach_the_workspaces_and_the_mpc() -> None:
+    from walkctl.control.controller import build_controller
+    from walkctl.control.qp import DAQPProblem
+    from walkctl.robot.model import RobotModel
+
+    exp = load_experiment(WALK, ["controller.wbc.solver=daqp", "controller.mpc.qp.max_iter=123"])
+    params = exp.controller.to_params()
+    assert params.wbc.solver == "daqp" and params.mpc.solver == "osqp" and params.mpc.qp.max_iter == 123
+    controller = build_controller(RobotModel(), params, exp.world.friction)
+    assert controller.mpc.solver == "osqp" and controller.mpc.settings.max_iter == 123
+    model = controller.model
+    controller.wbc.solve(model.update(model.standing_configuration(), np.zeros(model.nv)), _standing_request())
+    assert isinstance(controller.wbc.workspace.problem, DAQPProblem)
+    assert controller.wbc.relaxed_workspace.solver == "daqp"
+    mpc = build_controller(
+        RobotModel(), load_experiment(WALK, ["controller.mpc.solver=daqp"]).controller.to_params(), 1.0
+    )
+    assert mpc.mpc.solver == "daqp" and mpc.wbc.params.solver == "osqp"
+
+
+def _standing_request():
+    from walkctl.control.wbc.controller import WbcRequest
+
+    return WbcRequest({"left": True, "right": True}, np.zeros(3), np.zeros(3), {})
 
 
 def test_docs_hold_the_parameter_table_of_the_code() -> None:

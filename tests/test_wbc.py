@@ -159,6 +159,55 @@ def test_a_new_task_is_one_term_in_the_list(model: RobotModel) -> None:
     assert result.solved and not np.array_equal(result.torques, plain.torques)
 
 
+@pytest.fixture(scope="module")
+def walking_ticks(model: RobotModel) -> dict[str, tuple]:
+    """(state, request) the whole-body QP was given in a real closed-loop walk (walk.yaml at
+    0.3 m/s): a tick of the weight shift (double support) and two of the first step."""
+    from walkctl.config import load_experiment
+    from walkctl.session import Session
+
+    wanted = {"double support": 1000, "single support": 1560, "single support, late": 1700}
+    captured: dict[int, tuple] = {}
+
+    def capture(controller):
+        solve, tick = controller.wbc.solve, [0]
+
+        def recording(state, request):
+            tick[0] += 1
+            if tick[0] in wanted.values():
+                captured[tick[0]] = (state, request)
+            return solve(state, request)
+
+        controller.wbc.solve = recording
+        return controller
+
+    exp = load_experiment(Path(__file__).resolve().parents[1] / "experiments" / "walk.yaml", ["duration=1.71"])
+    with Session(exp, wrap_controller=capture) as session:
+        session.run()
+    return {name: (*captured[tick], exp.world.friction) for name, tick in wanted.items()}
+
+
+@pytest.mark.parametrize("phase", ["double support", "single support", "single support, late"])
+def test_daqp_gives_osqps_torques_on_a_walking_state(model: RobotModel, walking_ticks, phase: str) -> None:
+    """``controller.wbc.solver: daqp``: DAQP solves the QP of a real walking tick, exact and
+    relaxed, to the torques of a tight OSQP solve (and to within the default OSQP settings'
+    accuracy of the default)."""
+    state, request, friction = walking_ticks[phase]
+    assert request.in_contact["left"] and (request.in_contact["right"] == (phase == "double support"))
+    daqp = WholeBodyController(model, friction, WbcParams(solver="daqp"))
+    tight = WholeBodyController(model, friction, TIGHT)
+    default = WholeBodyController(model, friction)
+    results = [wbc.solve(state, request) for wbc in (daqp, tight, default)]
+    assert all(r.solved for r in results), [r.status for r in results]
+    assert daqp.workspace.problem.__class__.__name__ == "DAQPProblem"
+    np.testing.assert_allclose(results[0].torques, results[1].torques, atol=1e-4)  # [N m]
+    np.testing.assert_allclose(results[0].torques, results[2].torques, atol=2.0)  # OSQP's eps 1e-5
+    objective, constraint = daqp.build(state, request, relaxed=True)
+    args = (objective.H, objective.c, constraint.G, constraint.lower, constraint.upper)
+    relaxed = [wbc.torques_from_solution(state, wbc.relaxed_workspace.solve(*args)) for wbc in (daqp, tight)]
+    np.testing.assert_allclose(*relaxed, atol=1e-4)
+
+
 def test_statuses_are_osqps_own_by_name() -> None:
     assert QPStatus.SOLVED == osqp.SolverStatus.OSQP_SOLVED
     assert QPStatus.MAX_ITER_REACHED == osqp.SolverStatus.OSQP_MAX_ITER_REACHED

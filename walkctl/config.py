@@ -199,7 +199,21 @@ def _leaf_rows(cls: type, prefix: str, default: Any) -> Iterator[tuple]:
 
 StateFilterConfig = _schema_of(control_params.FilterConfig)
 GainsConfig = _schema_of(control_params.GainParams)
-MpcConfig = _schema_of(control_params.MpcParams)
+
+
+class MpcConfig(_schema_of(control_params.MpcParams)):
+    __doc__ = control_params.MpcParams.__doc__
+
+    @field_validator("solver", mode="before")
+    @classmethod
+    def _solver_is_a_name(cls, value: Any) -> Any:
+        if isinstance(value, dict):  # the OSQP settings' old place
+            raise ValueError(
+                "'osqp' or 'daqp' (the footstep QP's OSQP settings moved to controller.mpc.qp, as controller.wbc.qp)"
+            )
+        return value
+
+
 WbcConfig = _schema_of(control_params.WbcParams)
 
 

@@ -1,4 +1,4 @@
-"""The footstep MPC (Sec. III-B, Eq. 10-11), solved with OSQP every control tick.
+"""The footstep MPC (Sec. III-B, Eq. 10-11), solved with OSQP (or DAQP) every control tick.
 
 Decision variables: the next N footsteps P[1..N] (sole centres, x and y). With the CoM state
 q[0] now, the stance foot P[0] for the remaining time t_r of this step, and T per step after:
@@ -13,7 +13,7 @@ Constraints a real robot needs: each step within kinematic reach of the previous
 the feet never crossing (the lateral gap keeps its sign and stays >= min_width).
 
 The predicted states depend on P[1..N] through A and B only, so the Hessian is constant: per
-tick only the linear term and the bounds change (OSQP update of q, l, u, warm-started).
+tick only the linear term and the bounds change (update of q, l, u, warm-started).
 
 Note on Eq. 11: the paper writes 2iT v_ref; with one footstep per single-support period T the
 i-th step lies i T v_ref ahead, which is what is used here (see docs/controller.md).
@@ -27,8 +27,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from walkctl.control.lipm import time_constant, transition
-from walkctl.control.params import FootstepLimits, FootstepWeights, MpcParams, QPSettings
-from walkctl.control.qp import SOLVED, OSQPProblem, QPStatus
+from walkctl.control.params import FootstepLimits, FootstepWeights, MpcParams, QPSettings, QPSolver
+from walkctl.control.qp import SOLVED, DAQPProblem, OSQPProblem, QPStatus, make_problem
 
 
 @dataclass
@@ -54,10 +54,11 @@ class FootstepMPC:
         foot_separation: float,
         limits: FootstepLimits = FootstepLimits(),
         weights: FootstepWeights = FootstepWeights(),
-        settings: QPSettings = MpcParams().solver,
+        settings: QPSettings = MpcParams().qp,
+        solver: QPSolver = MpcParams().solver,
     ) -> None:
         self.N, self.T, self.z0, self.d = horizon, step_period, com_height, foot_separation
-        self.limits, self.weights, self.settings = limits, weights, settings
+        self.limits, self.weights, self.settings, self.solver = limits, weights, settings, solver
         N = horizon
         A, B = transition(step_period, com_height)
         n = N + 2 * (N + 1)  # per axis
@@ -98,7 +99,7 @@ class FootstepMPC:
         self._rows_axis = rows
         self._H = sp.block_diag(H_axes, format="csc")
         self._C = sp.block_diag([C, C], format="csc")
-        self._solver: OSQPProblem | None = None
+        self._solver: OSQPProblem | DAQPProblem | None = None
         self._last: np.ndarray | None = None
         self._last_side: bool | None = None
         # per-tick buffers and constants
@@ -199,7 +200,7 @@ class FootstepMPC:
             if fixed_next is not None:
                 lower[row] = upper[row] = fixed_next[axis]
         if self._solver is None:
-            self._solver = OSQPProblem(self._H, q, self._C, lower, upper, self.settings)
+            self._solver = make_problem(self.solver, self._H, q, self._C, lower, upper, self.settings)
         else:
             self._solver.update(q=q, l=lower, u=upper)
             if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
@@ -211,7 +212,7 @@ class FootstepMPC:
         solved = status in SOLVED
         usable = x is not None and (solved or status is QPStatus.MAX_ITER_REACHED) and np.isfinite(x).all()
         if usable:  # an unconverged ADMM iterate (max_iter) is still a better plan than a stale one
-            z = x  # a fresh array from the solver (OSQPProblem.solve)
+            z = x  # a fresh array from the solver (OSQPProblem.solve, DAQPProblem.solve)
             self._last = z
         elif self._last is not None:
             z = self._last

@@ -121,6 +121,9 @@ class GainParams:
     speed: SpeedGains = param(SpeedGains(), "", "average-velocity regulator")
 
 
+QPSolver = Literal["osqp", "daqp"]  # the QP solvers of ``walkctl.control.qp``
+
+
 @dataclass(frozen=True)
 class QPSettings:
     """OSQP settings of one QP; ``null`` (None) leaves OSQP's own default."""
@@ -172,8 +175,9 @@ class MpcParams:
 
     weights: FootstepWeights = param(FootstepWeights(), "", "cost weights")
     limits: FootstepLimits = param(FootstepLimits(), "", "kinematic reach")
+    solver: QPSolver = param("osqp", "", "the footstep QP's solver: osqp (ADMM) or daqp (dual active set)")
     # rho and its adaptation left at OSQP's defaults
-    solver: QPSettings = param(
+    qp: QPSettings = param(
         QPSettings(max_iter=400, rho=None, adaptive_rho_interval=None), "", "the footstep QP's OSQP settings"
     )
 
@@ -213,6 +217,9 @@ class WbcParams:
 
     weights: WbcWeights = param(WbcWeights(), "", "task weights")
     com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
+    solver: QPSolver = param(
+        "osqp", "", "solver of the exact and the relaxed QP: osqp (ADMM) or daqp (dual active set)"
+    )
     qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the relaxed QP")
     joint_range_margin: float = param(0.05, "rad", "leg joints kept this far inside the URDF range", ge=0.0, le=0.5)
     min_knee_flexion: float = param(

@@ -66,6 +66,7 @@ class WalkController:
             params.foot_separation,
             params.mpc.limits,
             params.mpc.weights,
+            params.mpc.qp,
             params.mpc.solver,
         )
         self.speed = SpeedRegulator(

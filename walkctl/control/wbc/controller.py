@@ -3,8 +3,8 @@ the torso + the support state -> joint accelerations and contact wrenches (one Q
 -> joint torques from the equations of motion (Eq. 2).
 
 The QP's terms are listed in ``problem.py`` (one module each in ``terms/``), its parameters in
-``params.py``; this module sets up the solver workspaces, solves, and falls back when OSQP does
-not solve. ``WbcRequest``, ``WbcResult``, ``WbcParams``, ``WbcWeights`` and
+``params.py``; this module sets up the solver workspaces (OSQP or DAQP, ``params.solver``),
+solves, and falls back when the QP does not solve. ``WbcRequest``, ``WbcResult``, ``WbcParams``, ``WbcWeights`` and
 ``regulate_com_acceleration`` are importable from here.
 """
 
@@ -57,8 +57,8 @@ class WholeBodyController:
         """The workspaces' fixed pattern, and the fast assembly of their values (checked against
         ``build`` on probe states, every support, exact and relaxed)."""
         p_mask, a_mask = self.problem.pattern(state)
-        self.workspace = QPWorkspace(p_mask, a_mask, self.params.qp)
-        self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self.params.qp)
+        self.workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
+        self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
         self.assembly = Assembly(self.problem, state, *self.workspace.pattern)
         self.assembly.check(state)
 
