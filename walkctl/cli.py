@@ -93,7 +93,10 @@ def list_() -> None:
 @app.command()
 def sweep(
     target: Annotated[
-        Path, typer.Argument(help="experiment YAML (with --param) or sweep suite YAML (with rows:), or a bundled name")
+        Path,
+        typer.Argument(
+            help="experiment YAML (with --param), sweep file YAML (rows: a suite, param: one sweep), or a bundled name"
+        ),
     ],
     param: Annotated[str | None, typer.Option(help="dotted path of the swept field")] = None,
     low: Annotated[float | None, typer.Option(help="low end of the range")] = None,
@@ -109,6 +112,12 @@ def sweep(
     output: Annotated[Path | None, typer.Option(help="output folder (default runs/sweep-NAME)")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="continue the sweep in the output folder")] = False,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field of the experiment")] = None,
+    grid: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--grid", help="a map: PATH=[V1,V2,...] (repeatable); bisect --param in every combination of the values"
+        ),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar and no per-trial lines")] = False,
     executor: Annotated[
         str,
@@ -123,6 +132,7 @@ def sweep(
     import time
 
     from walkctl.sweep.executors import ExecutorUnavailable, make_executor
+    from walkctl.sweep.maps import build_map, map_text
     from walkctl.sweep.report import text_table, write_reports
     from walkctl.sweep.runner import SweepError, SweepRunner
     from walkctl.sweep.suite import is_suite_file, load_suite, single_sweep
@@ -138,15 +148,15 @@ def sweep(
     try:
         if target.is_file() and is_suite_file(target):
             given = [n for n, v in (("--param", param), ("--low", low), ("--high", high), ("--tolerance", tolerance))
-                     if v is not None] + (["--seeds"] if seeds != 1 else [])  # fmt: skip
+                     if v is not None] + (["--seeds"] if seeds != 1 else []) + (["--grid"] if grid else [])  # fmt: skip
             if given:
-                _fail(f"{target} is a suite file (it has rows:); {', '.join(given)} belong in its rows")
+                _fail(f"{target} is a sweep file (it has rows: or param:); {', '.join(given)} belong in the file")
             plan = load_suite(target, set_ or [])
         else:
             missing = [n for n, v in (("--param", param), ("--low", low), ("--high", high)) if v is None]
             if missing:
                 _fail(f"{target}: sweeping one experiment needs {', '.join(missing)} (or pass a suite file with rows:)")
-            plan = single_sweep(target, param, low, high, tolerance, seeds, set_ or [])  # type: ignore[arg-type]
+            plan = single_sweep(target, param, low, high, tolerance, seeds, set_ or [], _grid(grid))  # type: ignore[arg-type]
     except ConfigError as err:
         _fail(str(err))
         raise
@@ -159,7 +169,9 @@ def sweep(
         raise
     if not quiet:
         typer.echo(
-            f"sweep {plan.name}: {len(plan.rows)} row(s), {pool.describe()}, trials in {directory}/trials.jsonl"
+            f"sweep {plan.name}: {len(plan.rows)} row(s)"
+            + "".join(f" (map {m.name!r}: {len(m.cells)} cells)" for m in plan.maps)
+            + f", {pool.describe()}, trials in {directory}/trials.jsonl"
             + (f"; {runner.resumed} finished trial(s) resumed" if resume else "")
             + (f"; {runner.ignored} trial(s) of other row definitions ignored" if runner.ignored else ""),
             err=True,
@@ -186,10 +198,35 @@ def sweep(
     printer.stop()
     wall = time.monotonic() - start
     command = "walkctl sweep " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else f"walkctl sweep {target}"
-    written = write_reports(directory, plan.name, results, command, wall)
-    typer.echo(text_table(results))
+    written = write_reports(directory, plan.name, results, command, wall, plan.maps)
+    plain = [r for r in results if r.row.map is None]
+    if plain or not plan.maps:
+        typer.echo(text_table(plain))
+    for spec in plan.maps:
+        typer.echo(("\n" if plain or spec is not plan.maps[0] else "") + map_text(build_map(spec, results)))
     if not quiet:
         typer.echo(f"wall time {wall / 60:.1f} min; wrote " + ", ".join(str(p) for p in written), err=True)
+
+
+def _grid(assignments: list[str] | None) -> dict[str, list] | None:
+    """``--grid PATH=[V1,V2]`` (repeatable) -> {PATH: [V1, V2]}."""
+    from walkctl.config import parse_override
+
+    if not assignments:
+        return None
+    out: dict[str, list] = {}
+    for assignment in assignments:
+        try:
+            path, values = parse_override(assignment)
+        except ConfigError as err:
+            _fail(str(err).replace("--set", "--grid", 1))
+            raise
+        if not isinstance(values, list) or not values:
+            _fail(f"--grid {path}: expected a non-empty list of values, e.g. {path}=[0.1,0.2] (given: {values!r})")
+        if path in out:
+            _fail(f"--grid {path}: given twice")
+        out[path] = values
+    return out
 
 
 def _slug(text: str) -> str:

@@ -1,5 +1,6 @@
 """What a sweep leaves beside its trials: the table of limits (printed, ``limits.json``,
-``results.md``) and a plot of every trial (``trials.png``)."""
+``results.md``), a plot of every trial (``trials.png``) and, for a map sweep, the map
+(``map.json``, ``map.png``: maps.py)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,9 @@ import json
 import math
 from pathlib import Path
 
+from walkctl.sweep.maps import build_map, map_markdown, write_maps
 from walkctl.sweep.runner import RowResult
+from walkctl.sweep.suite import MapSpec
 
 
 def _num(value: float | None) -> str:
@@ -70,7 +73,14 @@ def markdown_table(results: list[RowResult]) -> str:
     return "\n".join(lines)
 
 
-def write_reports(directory: Path, name: str, results: list[RowResult], command: str, wall_s: float) -> list[Path]:
+def write_reports(
+    directory: Path,
+    name: str,
+    results: list[RowResult],
+    command: str,
+    wall_s: float,
+    maps: tuple[MapSpec, ...] | list[MapSpec] = (),
+) -> list[Path]:
     directory.mkdir(parents=True, exist_ok=True)
     limits = directory / "limits.json"
     limits.write_text(
@@ -81,9 +91,12 @@ def write_reports(directory: Path, name: str, results: list[RowResult], command:
     md.write_text(
         f"# Sweep `{name}`\n\n`{command}`, wall time {wall_s / 60:.1f} min.\n\n"
         "limit: the largest value tried at which every seed survived (bisection to the tolerance);\n"
-        "survived / fell: the bracket. Trials: trials.jsonl; plot: trials.png.\n\n" + markdown_table(results) + "\n"
+        "survived / fell: the bracket. Trials: trials.jsonl; plot: trials.png.\n\n"
+        + markdown_table(results)
+        + "\n"
+        + "".join("\n" + map_markdown(build_map(spec, results)) for spec in maps)
     )
-    written = [limits, md]
+    written = [limits, md, *write_maps(directory, maps, results)]
     png = plot_trials(directory / "trials.png", name, results)
     if png is not None:
         written.append(png)

@@ -6,7 +6,9 @@ The scheduler keeps every slot of the executor busy, in this order: the next see
 already being tried (so a value's K seeds run side by side), else the row with the fewest
 trials running is asked for its next value (``Bisection.next_value`` given the values in
 flight: the middle of the widest gap the known results and the in-flight values leave), so
-rows run side by side, and a row alone on several slots tries several values at once. Which
+rows run side by side, and a row alone on several slots tries several values at once. The
+cells of a map (a row with ``grid:``) are rows like any other, so they too run side by side;
+their trials carry the map's name and the cell's coordinates (``map``, ``cell``). Which
 executor runs a trial changes neither the trial (the same ``run_trial``) nor, for an outcome
 monotone in the value, the limit (docs/sweep.md says why).
 """
@@ -26,7 +28,7 @@ from walkctl import WalkctlError
 from walkctl.config import validate_tree
 from walkctl.sweep.bisect import Bisection
 from walkctl.sweep.executors import Executor, Finished, LocalExecutor
-from walkctl.sweep.suite import Row, Sweep
+from walkctl.sweep.suite import Row, Sweep, canonical_cell
 
 TRIALS_FILE = "trials.jsonl"
 
@@ -145,8 +147,10 @@ class RowResult:
         return self.limit / self.row.paper
 
     def as_dict(self) -> dict[str, Any]:
+        where = {} if self.row.map is None else {"map": self.row.map, "cell": self.row.cell}
         return {
             "row": self.row.name,
+            **where,
             "param": self.row.param_label,
             "limit": self.limit,
             "bracket": list(self.bracket),
@@ -212,7 +216,11 @@ class SweepRunner:
         by_row = {rs.row.name: rs for rs in self.rows}
         for record in existing:
             rs = by_row.get(record.get("row"))
-            if rs is None or record.get("fingerprint") != rs.row.fingerprint:
+            if (
+                rs is None
+                or record.get("fingerprint") != rs.row.fingerprint
+                or canonical_cell(record.get("cell")) != canonical_cell(rs.row.cell)
+            ):
                 self.ignored += 1
                 continue
             self._cache[(rs.row.name, float(record["value"]), int(record["seed"]))] = record
@@ -263,9 +271,11 @@ class SweepRunner:
         return None
 
     def _record(self, rs: RowSearch, value: float, seed: int, summary: dict, wall: float) -> dict:
+        where = {} if rs.row.map is None else {"map": rs.row.map, "cell": rs.row.cell}
         return {
             "sweep": self.sweep.name,
             "row": rs.row.name,
+            **where,
             "fingerprint": rs.row.fingerprint,
             "param": rs.row.param_label,
             "value": value,

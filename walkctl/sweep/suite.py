@@ -1,8 +1,11 @@
 """What a sweep searches: one row per parameter, each resolved to a base experiment tree that
 every trial of the row copies, sets the swept value into, and validates.
 
-A sweep is either one parameter of one experiment (``walkctl sweep EXP --param ...``) or a
-suite file (``rows:``). Everything is checked here, before any trial starts: each row's base
+A sweep is one parameter of one experiment (``walkctl sweep EXP --param ...``, or a sweep file
+with ``param:`` at its top level) or a suite file (``rows:``). A row (or the single sweep) may
+add ``grid:``, parameter path -> list of values: it becomes a *map*, one row per combination of
+the values (a *cell*, the coordinates set on top of the row's ``set``), each bisected like any
+row. Everything is checked here, before any trial starts: each row's (each cell's) base
 experiment is validated with the swept value at ``low`` and at ``high``, so an unknown
 parameter path, a bad link name or an out-of-range end is a :class:`ConfigError` (exit 2).
 """
@@ -11,9 +14,10 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import itertools
 import json
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +37,29 @@ class _Strict(BaseModel):
 #: much as the shank is made shorter is ``{robot.link_length.l_uleg: 1, robot.link_length.l_lleg: -1}``).
 ParamSpec = str | list[str] | dict[str, float]
 
+#: ``grid`` maps a parameter path to the values it takes across the map (any YAML values: numbers,
+#: link names, vectors); the cells are every combination.
+GridSpec = dict[str, list[Any]]
+
+
+def _check_grid(grid: GridSpec | None, param: ParamSpec) -> None:
+    if grid is None:
+        return
+    if not grid:
+        raise ValueError("grid: at least one parameter path -> list of values")
+    for path, values in grid.items():
+        if not path or not all(path.split(".")):
+            raise ValueError(f"grid: {path!r} is not a dotted parameter path")
+        if not values:
+            raise ValueError(f"grid: {path}: an empty list of values")
+        seen = [json.dumps(v, sort_keys=True) for v in values]
+        if len(set(seen)) != len(seen):
+            raise ValueError(f"grid: {path}: a value is repeated ({values})")
+    swept = set(_param_map(param))
+    for path in grid:
+        if any(path == p or p.startswith(path + ".") or path.startswith(p + ".") for p in swept):
+            raise ValueError(f"grid: {path} overlaps the swept param ({', '.join(sorted(swept))})")
+
 
 class RowConfig(_Strict):
     name: str
@@ -44,6 +71,7 @@ class RowConfig(_Strict):
     experiment: str | None = None  # relative to the suite file's folder, or to the working folder
     set: dict[str, Any] = Field(default_factory=dict)
     seeds: int | None = Field(default=None, ge=1)
+    grid: GridSpec | None = None  # a map: bisect in every combination of these values
 
     @field_validator("param")
     @classmethod
@@ -56,6 +84,32 @@ class RowConfig(_Strict):
     def _range(self) -> RowConfig:
         if not self.high > self.low:
             raise ValueError(f"high ({self.high}) must be greater than low ({self.low})")
+        _check_grid(self.grid, self.param)
+        return self
+
+
+class SweepFileConfig(_Strict):
+    """A sweep file without ``rows:``: one parameter of one experiment, the fields of a row at
+    the top level (``tolerance`` defaults to (high - low) / 32 as on the command line)."""
+
+    name: str | None = None  # default: the file's stem
+    experiment: str
+    param: ParamSpec
+    low: float
+    high: float
+    tolerance: float | None = Field(default=None, gt=0)
+    paper: float | None = None
+    set: dict[str, Any] = Field(default_factory=dict)
+    seeds: int = Field(default=1, ge=1)
+    grid: GridSpec | None = None
+
+    @model_validator(mode="after")
+    def _range(self) -> SweepFileConfig:
+        if not self.high > self.low:
+            raise ValueError(f"high ({self.high}) must be greater than low ({self.low})")
+        if not self.param:
+            raise ValueError("param: a dotted parameter path, a list of them, or a mapping path -> coefficient")
+        _check_grid(self.grid, self.param)
         return self
 
 
@@ -93,6 +147,8 @@ class Row:
     seeds: tuple[int, ...]
     paper: float | None
     duration: float
+    map: str | None = None  # the map (the gridded row's name) this row is a cell of
+    cell: dict[str, Any] | None = None  # the cell's coordinates: grid path -> value
 
     @property
     def param_label(self) -> str:
@@ -115,9 +171,65 @@ class Row:
 
 
 @dataclass(frozen=True)
+class MapSpec:
+    """A gridded row: its cells (rows, in the order of :func:`grid_cells`) and the axes."""
+
+    name: str
+    axes: dict[str, list[Any]]
+    cells: tuple[Row, ...]
+
+    @property
+    def param(self) -> dict[str, float]:
+        return self.cells[0].param
+
+    @property
+    def param_label(self) -> str:
+        return self.cells[0].param_label
+
+
+@dataclass(frozen=True)
 class Sweep:
     name: str
     rows: tuple[Row, ...]
+    maps: tuple[MapSpec, ...] = ()
+
+
+def grid_cells(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
+    """Every combination of the grid's values, the first axis varying slowest."""
+    paths = list(grid)
+    return [dict(zip(paths, combo, strict=True)) for combo in itertools.product(*(grid[p] for p in paths))]
+
+
+def axis_labels(paths: Sequence[str]) -> dict[str, str]:
+    """A short name per axis: the shortest tail of its path that is not only list indices and
+    that no other axis shares (``perturbations.pushes.0.duration`` -> ``duration``,
+    ``perturbations.pushes.0.force.1`` -> ``force.1``, or ``pushes.0.force.1`` beside
+    ``perturbations.pushes.1.force.1``)."""
+    out = {}
+    for path in paths:
+        keys = path.split(".")
+        for n in range(1, len(keys) + 1):
+            tail = ".".join(keys[-n:])
+            if keys[-n].lstrip("-").isdigit():
+                continue  # (a tail that starts with a list index says too little)
+            if not any(o != path and (o == tail or o.endswith("." + tail)) for o in paths):
+                break
+        out[path] = tail
+    return out
+
+
+def format_value(value: Any) -> str:
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def cell_name(name: str, coords: Mapping[str, Any], labels: Mapping[str, str]) -> str:
+    return f"{name} [" + ", ".join(f"{labels[p]}={format_value(v)}" for p, v in coords.items()) + "]"
+
+
+def canonical_cell(coords: Mapping[str, Any] | None) -> str | None:
+    """The cell's coordinates as a string, for matching the trials of a file (JSON turns tuples
+    into lists and keeps the rest)."""
+    return None if coords is None else json.dumps(coords, sort_keys=True)
 
 
 def _plain(value: float) -> float | int:
@@ -143,10 +255,13 @@ def _resolve_row(
     seeds: int,
     paper: float | None,
     where: str,
+    cell: Mapping[str, Any] | None = None,
 ) -> Row:
     tree = read_tree(experiment)
-    for path, value in sets.items():
-        set_path(tree, path, value, origin=f"{where}: set: ")
+    for path, value in sets.items():  # (copies: the cells of a map must not share a pushes list)
+        set_path(tree, path, copy.deepcopy(value), origin=f"{where}: set: ")
+    for path, value in (cell or {}).items():  # the cell's coordinates, on top of every set
+        set_path(tree, path, copy.deepcopy(value), origin=f"{where}: grid: ")
     base = validate_tree(copy.deepcopy(tree), f"{where} (experiment {experiment} with the row's set)")
     row = Row(
         name=name,
@@ -159,6 +274,7 @@ def _resolve_row(
         seeds=tuple(base.seed + i for i in range(seeds)),
         paper=paper,
         duration=base.duration,
+        cell=None if cell is None else dict(cell),
     )
     for end in (row.low, row.high):  # the whole range must be a valid experiment
         try:
@@ -168,13 +284,78 @@ def _resolve_row(
     return row
 
 
+def _expand(
+    name: str,
+    experiment: Path,
+    sets: dict[str, Any],
+    param: ParamSpec,
+    low: float,
+    high: float,
+    tolerance: float,
+    seeds: int,
+    paper: float | None,
+    where: str,
+    grid: GridSpec | None,
+    command_line: Mapping[str, Any] = {},  # noqa: B006 (read only)
+) -> tuple[list[Row], MapSpec | None]:
+    """A row, or with ``grid`` its cells (one row each, named ``NAME [axis=value, ...]``) and
+    the map they make."""
+    if not grid:
+        return [_resolve_row(name, experiment, sets, param, low, high, tolerance, seeds, paper, where)], None
+    clash = sorted(set(grid) & set(command_line))
+    if clash:
+        raise ConfigError(f"{where}: --set {', '.join(clash)}: that is an axis of the grid (its values are the grid's)")
+    labels = axis_labels(list(grid))
+    cells = []
+    for coords in grid_cells(grid):
+        cname = cell_name(name, coords, labels)
+        row = _resolve_row(cname, experiment, sets, param, low, high, tolerance, seeds, paper, f"{where}: cell {cname}",
+                           cell=coords)  # fmt: skip
+        cells.append(replace(row, map=name))
+    return cells, MapSpec(name, {p: list(v) for p, v in grid.items()}, tuple(cells))
+
+
 def is_suite_file(path: Path) -> bool:
-    """A suite file has ``rows:``; anything else is an experiment."""
+    """A sweep file has ``rows:`` (a suite) or ``param:`` (one sweep); anything else is an
+    experiment."""
     try:
         tree = yaml.safe_load(path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return False  # let the experiment loader report it
-    return isinstance(tree, dict) and "rows" in tree
+    return isinstance(tree, dict) and ("rows" in tree or "param" in tree)
+
+
+def _config_error(path: Path, tree: Any, err: ValidationError) -> ConfigError:
+    lines = []
+    for e in err.errors():
+        loc = list(e["loc"])
+        if len(loc) >= 2 and loc[0] == "rows" and isinstance(loc[1], int) and isinstance(tree, dict):
+            try:
+                loc[1] = f"{loc[1]} ({tree['rows'][loc[1]].get('name', '?')})"
+            except (KeyError, IndexError, TypeError, AttributeError):
+                pass
+        field = ".".join(str(x) for x in loc) or "(top level)"
+        msg = "unknown field" if e["type"] == "extra_forbidden" else e["msg"].removeprefix("Value error, ")
+        lines.append(f"{path}: {field}: {msg} (given: {e.get('input')!r:.80})")
+    return ConfigError("\n".join(lines))
+
+
+def _as_suite(path: Path, tree: Any) -> SuiteConfig:
+    """A suite file as it is; a single sweep file (``param:`` at the top) as a one-row suite."""
+    if isinstance(tree, dict) and "rows" not in tree and "param" in tree:
+        try:
+            one = SweepFileConfig.model_validate(tree)
+        except ValidationError as err:
+            raise _config_error(path, tree, err) from None
+        name = one.name or path.stem
+        tolerance = one.tolerance if one.tolerance is not None else (one.high - one.low) / 32
+        row = RowConfig(name=name, param=one.param, low=one.low, high=one.high, tolerance=tolerance,
+                        paper=one.paper, set=one.set, grid=one.grid)  # fmt: skip
+        return SuiteConfig(name=name, experiment=one.experiment, seeds=one.seeds, rows=[row])
+    try:
+        return SuiteConfig.model_validate(tree)
+    except ValidationError as err:
+        raise _config_error(path, tree, err) from None
 
 
 def _base_experiment(name: str, suite_path: Path) -> Path:
@@ -188,48 +369,45 @@ def _base_experiment(name: str, suite_path: Path) -> Path:
 
 
 def load_suite(path: Path, overrides: Sequence[str] = ()) -> Sweep:
-    """The suite file's rows, each bisected on its base experiment with the suite's ``set``,
-    the row's ``set`` and then ``overrides`` (``--set PATH=VALUE`` from the command line, for
-    every row: ``--set world.engine=mujoco`` runs the whole suite in MuJoCo) applied."""
+    """The sweep file's rows (a suite's ``rows:``, or the one sweep of a file with ``param:``),
+    each bisected on its base experiment with the suite's ``set``, the row's ``set`` and then
+    ``overrides`` (``--set PATH=VALUE`` from the command line, for every row: ``--set
+    world.engine=mujoco`` runs the whole suite in MuJoCo) applied; a row with ``grid:`` becomes
+    one row per cell, the cell's coordinates applied last."""
     command_line = dict(parse_override(assignment) for assignment in overrides)
     try:
         tree = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML: {exc}") from None
-    try:
-        suite = SuiteConfig.model_validate(tree)
-    except ValidationError as err:
-        lines = []
-        for e in err.errors():
-            loc = list(e["loc"])
-            if len(loc) >= 2 and loc[0] == "rows" and isinstance(loc[1], int) and isinstance(tree, dict):
-                try:
-                    loc[1] = f"{loc[1]} ({tree['rows'][loc[1]].get('name', '?')})"
-                except (KeyError, IndexError, TypeError, AttributeError):
-                    pass
-            field = ".".join(str(x) for x in loc) or "(top level)"
-            msg = "unknown field" if e["type"] == "extra_forbidden" else e["msg"].removeprefix("Value error, ")
-            lines.append(f"{path}: {field}: {msg} (given: {e.get('input')!r:.80})")
-        raise ConfigError("\n".join(lines)) from None
-    rows = []
+    suite = _as_suite(path, tree)
+    single = "rows" not in tree
+    rows: list[Row] = []
+    maps: list[MapSpec] = []
     for i, row in enumerate(suite.rows):
-        where = f"{path}: rows.{i} ({row.name})"
+        where = str(path) if single else f"{path}: rows.{i} ({row.name})"
         base = _base_experiment(row.experiment or suite.experiment, path)  # type: ignore[arg-type]
-        rows.append(
-            _resolve_row(
-                row.name,
-                base,
-                {**suite.set, **row.set, **command_line},
-                row.param,
-                row.low,
-                row.high,
-                row.tolerance,
-                row.seeds or suite.seeds,
-                row.paper,
-                where,
-            )
+        expanded, grid_map = _expand(
+            row.name,
+            base,
+            {**suite.set, **row.set, **command_line},
+            row.param,
+            row.low,
+            row.high,
+            row.tolerance,
+            row.seeds or suite.seeds,
+            row.paper,
+            where,
+            row.grid,
+            command_line,
         )
-    return Sweep(suite.name, tuple(rows))
+        rows += expanded
+        if grid_map is not None:
+            maps.append(grid_map)
+    names = [r.name for r in rows]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ConfigError(f"{path}: a map's cell has the name of another row: {dupes}")
+    return Sweep(suite.name, tuple(rows), tuple(maps))
 
 
 def single_sweep(
@@ -240,9 +418,10 @@ def single_sweep(
     tolerance: float | None,
     seeds: int,
     overrides: list[str],
+    grid: GridSpec | None = None,
 ) -> Sweep:
     """``walkctl sweep EXP --param PATH --low L --high H``: a one-row sweep. ``--set``
-    overrides apply to the base experiment."""
+    overrides apply to the base experiment; ``grid`` (``--grid PATH=[v, ...]``) makes it a map."""
     if not high > low:
         raise ConfigError(f"--high ({high:g}) must be greater than --low ({low:g})")
     if tolerance is not None and not tolerance > 0:
@@ -251,6 +430,11 @@ def single_sweep(
         raise ConfigError(f"--seeds must be at least 1 (given: {seeds})")
     sets = dict(parse_override(assignment) for assignment in overrides)
     tol = tolerance if tolerance is not None else (high - low) / 32
+    if grid is not None:
+        try:
+            _check_grid(grid, param)
+        except ValueError as err:
+            raise ConfigError(f"--{err}") from None
     name = read_tree(experiment)["name"] if resolve_experiment(experiment) else experiment.stem
-    row = _resolve_row(param, experiment, sets, param, low, high, tol, seeds, None, "--param")
-    return Sweep(f"{name}-{param}", (row,))
+    rows, grid_map = _expand(param, experiment, sets, param, low, high, tol, seeds, None, "--param", grid, sets)
+    return Sweep(f"{name}-{param}" + ("-map" if grid_map else ""), tuple(rows), (grid_map,) if grid_map else ())
