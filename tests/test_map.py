@@ -27,7 +27,7 @@ from walkctl.sweep.maps import (
     robot_mass,
 )
 from walkctl.sweep.runner import TRIALS_FILE, SweepRunner, TrialLog
-from walkctl.sweep.suite import axis_labels, cell_name, grid_cells, load_suite, single_sweep
+from walkctl.sweep.suite import axis_labels, cell_name, grid_cells, is_suite_file, load_suite, single_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -96,6 +96,7 @@ def test_a_top_level_sweep_file_may_have_a_grid(tmp_path: Path) -> None:
     path.write_text(
         yaml.safe_dump({"experiment": "stand", **one, "grid": {"perturbations.pushes.0.link": ["pelvis", "utorso"]}})
     )
+    assert is_suite_file(path)  # (the command line takes it as a sweep file, not an experiment)
     plan = load_suite(path)
     assert plan.name == "one" and [r.cell for r in plan.rows] == [
         {"perturbations.pushes.0.link": "pelvis"},
@@ -140,6 +141,22 @@ def test_a_single_sweep_takes_a_grid(tmp_path: Path) -> None:
         single_sweep(tiny, "perturbations.pushes.0.force.0", 0, 100, 10, 1, ["perturbations.pushes.0.duration=1"], grid)
     with pytest.raises(ConfigError, match="overlaps"):
         single_sweep(tiny, "perturbations.pushes.0.force.0", 0, 100, 10, 1, [], {"perturbations.pushes.0.force.0": [1]})
+
+
+def test_grid_on_the_command_line_is_checked_before_any_trial(tmp_path: Path) -> None:
+    def sweep(*args: str) -> subprocess.CompletedProcess:
+        out = ["--output", str(tmp_path / "out")]
+        return subprocess.run([sys.executable, "-m", "walkctl", "sweep", *args, *out], cwd=ROOT, capture_output=True,
+                              text=True)  # fmt: skip
+
+    suite = sweep("experiments/tolerance.yaml", "--grid", "world.friction=[0.5,1]")
+    assert suite.returncode == 2 and "--grid belong in the file" in suite.stderr
+    tiny = str(tiny_stand_experiment(tmp_path, 1.0))
+    one = ["--param", "perturbations.pushes.0.force.0", "--low", "0", "--high", "10"]
+    assert "non-empty list" in sweep(tiny, *one, "--grid", "world.friction=0.5").stderr
+    bad = sweep(tiny, *one, "--grid", "world.friction=[0.5,-2]")
+    assert bad.returncode == 2 and "friction=-2" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "out").exists()
 
 
 # --- impulse and delta-v ------------------------------------------------------------------------

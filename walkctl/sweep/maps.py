@@ -185,10 +185,10 @@ def map_rows(data: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def _title(data: Mapping[str, Any]) -> str:
+def _title(data: Mapping[str, Any], mass: bool = True) -> str:
     name = "" if data["name"] == data["param"] else f" {data['name']}"
     title = f"map{name}: limit of {data['param']}"
-    if "robot_mass" in data:
+    if mass and "robot_mass" in data:
         title += f" (delta-v for a robot of {data['robot_mass']:.1f} kg)"
     return title
 
@@ -244,7 +244,7 @@ def plot_map(path: Path, data: Mapping[str, Any]) -> Path:
     axes = data["axes"]
     labels = axis_labels(list(axes))
     direction = direction_axis(axes)
-    title = _title(data)
+    title = _title(data, mass=False)
     if direction is not None:
         fig = _polar(plt, data, direction, labels)
     elif len(axes) == 1:
@@ -312,7 +312,7 @@ def _line(plt, data: Mapping[str, Any], axis: str, labels: Mapping[str, str]):
 
 def _heat(plt, data: Mapping[str, Any], pair: list[str], labels: Mapping[str, str]):
     """Two or more axes: a heat map of the limit over the first two (rows, columns), one panel
-    per combination of the others; each cell labelled with its limit."""
+    per combination of the others; each cell labelled with its limit (and a push's impulse)."""
     import numpy as np
 
     ya, xa = pair
@@ -340,8 +340,10 @@ def _heat(plt, data: Mapping[str, Any], pair: list[str], labels: Mapping[str, st
                 c = at.get((key(yv), key(xv)))
                 if c is not None:
                     light = not np.isnan(z[i, j]) and z[i, j] > data["low"] + 0.6 * (data["high"] - data["low"])
-                    ax.text(j, i, _limit_text(c, data), ha="center", va="center", fontsize=7,
-                            color="k" if light else "w")  # fmt: skip
+                    text = _limit_text(c, data)
+                    if c.get("impulse") is not None:
+                        text += f"\n{c['impulse']:.3g} N s"
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="k" if light else "w")
         ax.set_xticks(range(len(xs)), [format_value(v) for v in xs], fontsize=7)
         ax.set_yticks(range(len(ys)), [format_value(v) for v in ys], fontsize=7)
         ax.set_xlabel(labels[xa])
