@@ -22,10 +22,12 @@ from walkctl.sweep.maps import (
     delta_v,
     direction_axis,
     model_mass,
+    plot_map,
     push_impulse,
     pushes_sized_by,
     robot_mass,
 )
+from walkctl.sweep.report import write_reports
 from walkctl.sweep.runner import TRIALS_FILE, SweepRunner, TrialLog
 from walkctl.sweep.suite import axis_labels, cell_name, grid_cells, is_suite_file, load_suite, single_sweep
 
@@ -288,9 +290,41 @@ def test_an_interrupted_map_resumes_cell_by_cell(tmp_path: Path) -> None:
     assert SweepRunner(plan, out, resume=True, run=cell_outcome, executor=InProcess(1)).ignored == 1
 
 
-def test_direction_axes_make_a_polar_map() -> None:
-    assert direction_axis({"p.phase": [0.1], "p.direction_deg": [0, 90]}) == "p.direction_deg"
+def test_a_suite_with_two_maps_and_a_plain_row_writes_a_map_file_each(tmp_path: Path) -> None:
+    grid = {"perturbations.pushes.0.duration": [0.2, 0.4]}
+    rows = [
+        {**PUSH_ROW, "name": "by duration", "tolerance": 50, "grid": grid},
+        {**PUSH_ROW, "name": "by friction", "tolerance": 50, "grid": {"world.friction": [0.5, 1.0]}},
+        {**PUSH_ROW, "name": "plain", "tolerance": 50},
+    ]
+    path = tmp_path / "suite.yaml"
+    path.write_text(yaml.safe_dump({"name": "two", "experiment": str(EXPERIMENTS / "stand.yaml"), "rows": rows}))
+    plan = load_suite(path)
+    assert [m.name for m in plan.maps] == ["by duration", "by friction"] and len(plan.rows) == 5
+    results = SweepRunner(plan, tmp_path / "out", run=cell_outcome, executor=InProcess(2)).run()
+    written = write_reports(tmp_path / "out", plan.name, results, "walkctl sweep suite.yaml", 1.0, plan.maps)
+    names = sorted(p.name for p in written)
+    assert "map-by_duration.json" in names and "map-by_friction.png" in names and "map.json" not in names
+    data = json.loads((tmp_path / "out" / "map-by_friction.json").read_text())
+    assert [c["coords"] for c in data["cells"]] == [{"world.friction": 0.5}, {"world.friction": 1.0}]
+    assert "plain" in (tmp_path / "out" / "results.md").read_text()
+
+
+def test_direction_axes_make_a_polar_map(tmp_path: Path) -> None:
+    axes = {"p.phase": [0.1, 0.5], "p.direction_deg": [0, 90, 180, 270]}
+    assert direction_axis(axes) == "p.direction_deg"
     assert direction_axis({"p.phase": [0.1]}) is None
+
+    def cell(coords: dict, limit: float | None) -> dict:
+        status = "below low" if limit is None else "bracketed"
+        return {"coords": coords, "limit": limit, "survived": limit, "fell": 200.0, "trials": 4, "status": status}
+
+    cells = [cell(c, None if c["p.direction_deg"] == 180 else 100 + 50 * c["p.phase"]) for c in grid_cells(axes)]
+    data = {"name": "m", "param": "p.magnitude", "axes": axes, "low": 0.0, "high": 300.0, "cells": cells}
+    assert plot_map(tmp_path / "polar.png", data).stat().st_size > 1000
+    one = [cell({"p.phase": 0.1}, 120), cell({"p.phase": 0.5}, 150)]
+    line = {**data, "axes": {"p.phase": [0.1, 0.5]}, "cells": one}
+    assert plot_map(tmp_path / "line.png", line).stat().st_size > 1000
 
 
 # --- the command line, real physics -----------------------------------------------------------
