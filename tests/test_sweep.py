@@ -188,6 +188,66 @@ def test_ctrl_c_leaves_a_consistent_file_and_resume_repeats_nothing(tmp_path: Pa
     assert (out / "trials.png").stat().st_size > 1000 and "limit" in resumed.stdout
 
 
+def _children_workers(pid: int) -> set[int]:
+    found = subprocess.run(["pgrep", "-P", str(pid), "-f", "multiprocessing.spawn"], capture_output=True, text=True)
+    return {int(p) for p in found.stdout.split()}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie (ended, not yet reaped by init) counts as ended
+    stat = Path(f"/proc/{pid}/stat")
+    return not (stat.exists() and stat.read_text().split(") ")[-1].startswith("Z"))
+
+
+def _sweep_with_workers(tmp_path: Path) -> tuple[subprocess.Popen, set[int], Path]:
+    """A 2-job sweep started, once its workers exist and a first trial has landed."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "walkctl", "sweep", str(_tiny(tmp_path)), "--param", "perturbations.pushes.0.force.0"]
+    cmd += ["--low", "0", "--high", "4000", "--tolerance", "2", "--jobs", "2", "--output", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    trials = out / TRIALS_FILE
+    deadline = time.monotonic() + 120
+    workers: set[int] = set()
+    while not (trials.exists() and trials.read_bytes().count(b"\n") >= 1 and len(workers) == 2):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read().decode()[-2000:]
+        workers |= _children_workers(proc.pid)
+        time.sleep(0.05)
+    return proc, workers, trials
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="pgrep -P and /proc")
+def test_sigterm_stops_the_sweep_and_its_workers_as_ctrl_c_does(tmp_path: Path) -> None:
+    """kill PID (a batch system's time limit, a supervisor): the sweep stops as on Ctrl-C,
+    its file whole, and no worker is left (they left the sweep's process group, so a signal
+    to the sweep alone does not reach them)."""
+    proc, workers, trials = _sweep_with_workers(tmp_path)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert b"--resume" in err
+    assert all(json.loads(line) for line in trials.read_text().splitlines())  # every line whole
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if _alive(pid)], "workers left running"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl(PR_SET_PDEATHSIG)")
+def test_workers_end_when_the_sweep_is_killed_outright(tmp_path: Path) -> None:
+    """SIGKILL cannot be caught: the workers end by the parent-death signal they asked for."""
+    proc, workers, _ = _sweep_with_workers(tmp_path)
+    proc.kill()
+    proc.communicate(timeout=30)
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if _alive(pid)], "workers outlived a killed sweep"
+
+
 def test_a_bad_suite_row_fails_before_any_trial(tmp_path: Path) -> None:
     suite = tmp_path / "bad.yaml"
     out = tmp_path / "out"

@@ -4,6 +4,7 @@ library (walkctl.session builds and runs an experiment, walkctl.sweep sweeps) an
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -178,6 +179,11 @@ def sweep(
         )
     printer.start(runner)
     start = time.monotonic()
+
+    def _terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # SIGTERM (kill, a batch system's time limit) stops as Ctrl-C does
+
+    previous_sigterm = signal.signal(signal.SIGTERM, _terminate)
     try:
         results = runner.run()
     except KeyboardInterrupt:
@@ -195,6 +201,8 @@ def sweep(
     except ExecutorUnavailable as err:
         printer.stop()
         _fail(str(err))
+    finally:
+        signal.signal(signal.SIGTERM, previous_sigterm)
     printer.stop()
     wall = time.monotonic() - start
     command = "walkctl sweep " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else f"walkctl sweep {target}"

@@ -24,6 +24,7 @@ import hashlib
 import multiprocessing
 import os
 import signal
+import sys
 from collections.abc import Callable, Hashable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -71,12 +72,30 @@ class Executor(Protocol):
 # --- local worker processes ---------------------------------------------------------------
 
 
+_PR_SET_PDEATHSIG = 1  # prctl(2) option: a signal the kernel sends when the parent dies
+
+
+def _die_with_parent() -> None:
+    """Linux: SIGTERM this process when its parent dies (also by SIGKILL, which the parent
+    cannot catch to stop its workers); elsewhere nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+    except (OSError, AttributeError):  # no libc prctl: the parent's own clean-up still applies
+        pass
+
+
 def _worker_init() -> None:
     # A terminal's Ctrl-C goes to its foreground process group. Workers leave it (OSQP would
     # otherwise catch the SIGINT and abort a QP mid-trial): the parent alone decides what
-    # stops, and stops the workers itself.
+    # stops, and stops the workers itself. Having left the group, a worker would outlive a
+    # parent killed outright; the parent-death signal ends it then.
     os.setpgrp()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
 
 
 class LocalExecutor:
