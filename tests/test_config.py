@@ -7,12 +7,21 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from walkctl.config import ConfigError, apply_override, load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
-SUITES = {"tolerance"}  # sweep suite files (rows:), validated in tests/test_sweep.py
-EXPERIMENTS = sorted(p for p in (ROOT / "experiments").glob("*.yaml") if p.stem not in SUITES)
+
+
+def _is_sweep_file(path: Path) -> bool:
+    """Sweep files (a suite's rows:, a single sweep's param:), validated in tests/test_sweep.py
+    and tests/test_map.py."""
+    tree = yaml.safe_load(path.read_text())
+    return isinstance(tree, dict) and ("rows" in tree or "param" in tree)
+
+
+EXPERIMENTS = sorted(p for p in (ROOT / "experiments").glob("*.yaml") if not _is_sweep_file(p))
 STAND = ROOT / "experiments" / "stand.yaml"
 
 

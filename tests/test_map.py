@@ -380,3 +380,61 @@ def test_a_tiny_map_end_to_end_and_resumed(tmp_path: Path) -> None:
     assert json.loads((out / "map.json").read_text()) == data
     assert (out / "map.png").exists()
     print(f"map sweep: {len(records)} trials in {wall:.1f} s")
+
+
+MAP_FILES = ("push_map", "push_map_quick", "push_map_stepping", "push_map_stepping_quick")
+
+
+@pytest.mark.parametrize("name", MAP_FILES)
+def test_bundled_push_maps_cover_8_directions_and_both_swings(name: str) -> None:
+    """Issue #15: 8 directions x 4 places in the gait, the right and the left foot swinging."""
+    from walkctl.sweep.maps import push_placement
+
+    plan = load_suite(ROOT / "experiments" / f"{name}.yaml", [])
+    (spec,) = plan.maps
+    assert len(spec.cells) == 32 and len(spec.axes["perturbations.pushes.0.direction_deg"]) == 8
+    swings = {push_placement(row.tree_at(row.low, 0), 0)[1] for row in spec.cells}
+    assert swings == {"left", "right"}
+    durations = {push_placement(row.tree_at(row.low, 0), 0)[0] for row in spec.cells}
+    assert durations == ({0.1} if name.endswith("quick") else {0.5})
+
+
+def test_direction_summary_takes_the_weakest_phase_beside_the_paper_and_ihmc() -> None:
+    from walkctl.sweep.maps import direction_summary, direction_text
+
+    def cell(direction: float, step: int, limit: float, swing: str) -> dict:
+        return {
+            "coords": {"d.direction_deg": direction, "d.at_step": step},
+            "limit": limit,
+            "survived": limit,
+            "fell": limit + 5,
+            "trials": 8,
+            "status": "bracketed",
+            "impulse": limit * 0.1,
+            "delta_v": limit * 0.1 / 148.0,
+            "push_duration": 0.1,
+            "swing": swing,
+        }
+
+    data = {
+        "name": "m",
+        "param": "d.magnitude",
+        "axes": {"d.direction_deg": [0, 90], "d.at_step": [10, 11]},
+        "robot_mass": 148.0,
+        "paper": 40.0,
+        "cells": [
+            cell(0, 10, 900, "right"),
+            cell(0, 11, 700, "left"),
+            cell(90, 10, 300, "right"),
+            cell(90, 11, 500, "left"),
+        ],
+    }
+    forward, left = direction_summary(data)
+    assert forward["limit"] == 700 and forward["weakest"] == {"d.at_step": 11}
+    assert forward["ihmc"] == "quick forward" and forward["ihmc_delta_v"] == 0.8
+    assert math.isclose(forward["paper_delta_v"], 40 * 0.1 / 148, abs_tol=1e-4)
+    # pushed left with the right foot swinging: towards the stance foot, IHMC's inward case
+    assert left["limit"] == 300 and left["swing"] == "right" and left["ihmc"] == "quick inward"
+    assert left["ihmc_delta_v"] == 0.3
+    text = direction_text(data)
+    assert "weakest" in text and "0.3 m/s (quick inward)" in text

@@ -133,7 +133,7 @@ def sweep(
     import time
 
     from walkctl.sweep.executors import ExecutorUnavailable, make_executor
-    from walkctl.sweep.maps import build_map, map_text
+    from walkctl.sweep.maps import build_map, direction_text, map_text
     from walkctl.sweep.report import text_table, write_reports
     from walkctl.sweep.runner import SweepError, SweepRunner
     from walkctl.sweep.suite import is_suite_file, load_suite, single_sweep
@@ -211,7 +211,11 @@ def sweep(
     if plain or not plan.maps:
         typer.echo(text_table(plain))
     for spec in plan.maps:
-        typer.echo(("\n" if plain or spec is not plan.maps[0] else "") + map_text(build_map(spec, results)))
+        data = build_map(spec, results)
+        typer.echo(("\n" if plain or spec is not plan.maps[0] else "") + map_text(data))
+        summary = direction_text(data)
+        if summary:
+            typer.echo("\n" + summary)
     if not quiet:
         typer.echo(f"wall time {wall / 60:.1f} min; wrote " + ", ".join(str(p) for p in written), err=True)
 

@@ -20,6 +20,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from walkctl import WalkctlError
 from walkctl.config import validate_tree
 from walkctl.sweep.runner import RowResult
 from walkctl.sweep.suite import MapSpec, Row, axis_labels, format_value
@@ -126,11 +127,125 @@ def build_map(spec: MapSpec, results: Sequence[RowResult]) -> dict[str, Any]:
                 impulse = push_impulse(tree, pushes)
                 cell["impulse"] = round(impulse, 6)
                 cell["delta_v"] = round(delta_v(impulse, robot_mass(tree)), 6)
+            placed = push_placement(row.tree_at(row.low, row.seeds[0]), next(iter(pushes)))
+            if placed is not None:
+                cell["push_duration"], cell["swing"] = placed
         cells.append(cell)
     if pushes is not None:
         out["robot_mass"] = round(robot_mass(first.tree_at(first.low, first.seeds[0])), 3)
+        if first.paper is not None:
+            out["paper"] = first.paper
     out["cells"] = cells
     return out
+
+
+def push_placement(tree: dict, index: int) -> tuple[float, str | None] | None:
+    """(duration [s], the foot swinging when it begins: "left" | "right" | None) of push
+    ``index``: the swinging foot of a push placed at_step K follows from the gait (the first
+    stance foot stands on even K); a push at a time says nothing about it here."""
+    try:
+        exp = validate_tree(tree, "map cell")
+        push = exp.perturbations.pushes[index]
+    except (WalkctlError, IndexError):
+        return None
+    if push.at_step is None:
+        return push.duration, None
+    first = exp.controller.to_params().gains.gait.first_stance
+    stance = first if push.at_step % 2 == 0 else ("right" if first == "left" else "left")
+    return push.duration, "right" if stance == "left" else "left"
+
+
+#: IHMC's Atlas push-recovery tests (the figures issue #15 quotes): the delta-v [m/s] their
+#: controller passes, quick pushes (0.05 s) and long ones (0.8 of a swing), by direction in
+#: the robot's frame; "outward": pushed towards the swinging foot's side, "inward": towards
+#: the stance foot's.
+IHMC_DELTA_V = {
+    "quick": {"forward": 0.8, "backward": 0.8, "outward": 0.6, "inward": 0.3},
+    "long": {"forward": 0.6, "backward": 0.6, "outward": 0.5, "inward": 0.3},
+}
+QUICK_PUSH_MAX_S = 0.1  # pushes this short or shorter are compared with IHMC's quick pushes
+
+
+def direction_class(direction_deg: float, swing: str | None) -> str | None:
+    """forward / backward / outward / inward for the four axis directions (None between them,
+    or for a lateral push whose swinging foot is not known)."""
+    a = round(float(direction_deg)) % 360
+    if a == 0:
+        return "forward"
+    if a == 180:
+        return "backward"
+    if a in (90, 270) and swing is not None:
+        towards = "left" if a == 90 else "right"
+        return "outward" if towards == swing else "inward"
+    return None
+
+
+def direction_summary(data: Mapping[str, Any]) -> list[dict[str, Any]] | None:
+    """Per value of the map's direction axis: the weakest cell (lowest limit over the other
+    axes: the phase, the step), its limit [N] and delta-v [m/s], beside the paper's value
+    (the row's ``paper``, as delta-v for the same push duration) and IHMC's delta-v for that
+    direction and push length. None unless the map sizes a push and has a direction axis."""
+    direction = direction_axis(data["axes"])
+    if direction is None or "robot_mass" not in data:
+        return None
+    mass, paper = data["robot_mass"], data.get("paper")
+    out = []
+    for value in data["axes"][direction]:
+        cells = [c for c in data["cells"] if c["coords"][direction] == value]
+        known = [c for c in cells if c["limit"] is not None]
+        weakest = min(known, key=lambda c: c["limit"]) if len(known) == len(cells) and known else None
+        entry: dict[str, Any] = {"direction_deg": value, "cells": len(cells), "weakest": None}
+        if weakest is None:
+            entry["note"] = "a cell has no limit (fell at low)" if cells else "no cells"
+            out.append(entry)
+            continue
+        duration = weakest.get("push_duration")
+        entry.update(
+            weakest={k: v for k, v in weakest["coords"].items() if k != direction},
+            limit=weakest["limit"],
+            delta_v=weakest["delta_v"],
+            swing=weakest.get("swing"),
+        )
+        if paper is not None and duration:
+            entry["paper"], entry["paper_delta_v"] = paper, round(paper * duration / mass, 4)
+        kind = direction_class(value, weakest.get("swing"))
+        if kind is not None and duration:
+            length = "quick" if duration <= QUICK_PUSH_MAX_S + 1e-9 else "long"
+            entry["ihmc"] = f"{length} {kind}"
+            entry["ihmc_delta_v"] = IHMC_DELTA_V[length][kind]
+        out.append(entry)
+    return out
+
+
+def direction_text(data: Mapping[str, Any]) -> str:
+    """The per-direction summary as a text table ('' when the map has none)."""
+    rows = direction_summary(data)
+    if not rows:
+        return ""
+    header = ["direction [deg]", "weakest cell", "swing", "limit [N]", "delta-v [m/s]", "paper", "IHMC"]
+    table = [header]
+    for r in rows:
+        paper = f"{r['paper']:g} N = {r['paper_delta_v']:.3g} m/s" if "paper" in r else "-"
+        ihmc = f"{r['ihmc_delta_v']:g} m/s ({r['ihmc']})" if "ihmc" in r else "-"
+        if r["weakest"] is None:
+            table.append([format_value(r["direction_deg"]), r.get("note", "-"), "-", "-", "-", paper, ihmc])
+            continue
+        where = ", ".join(f"{axis_labels([k])[k]}={format_value(v)}" for k, v in r["weakest"].items()) or "-"
+        table.append(
+            [
+                format_value(r["direction_deg"]),
+                where,
+                r["swing"] or "-",
+                _num(r["limit"]),
+                _num(r["delta_v"]),
+                paper,
+                ihmc,
+            ]
+        )
+    widths = [max(len(row[i]) for row in table) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in table]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "per direction, the weakest phase:\n" + "\n".join(lines)
 
 
 def map_files(directory: Path, spec: MapSpec, count: int) -> tuple[Path, Path]:
@@ -206,7 +321,9 @@ def map_markdown(data: Mapping[str, Any]) -> str:
     header, rows = map_rows(data)
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
-    return f"### {_title(data)}\n\n" + "\n".join(lines) + "\n"
+    summary = direction_text(data)
+    tail = f"\n```\n{summary}\n```\n" if summary else ""
+    return f"### {_title(data)}\n\n" + "\n".join(lines) + "\n" + tail
 
 
 # --- the plot -------------------------------------------------------------------------------
