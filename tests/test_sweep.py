@@ -283,3 +283,25 @@ def test_single_sweep_needs_its_range(tmp_path: Path) -> None:
         text=True,
     )
     assert result.returncode == 2 and "--low" in result.stderr and "--high" in result.stderr
+
+
+def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> None:
+    """Issue #17: the report shows how much of a K-seed limit is luck: each value's survival
+    (seeds that survived / tried) and the limit the first seed alone gives from the same trials."""
+    from walkctl.sweep.report import markdown_table, single_seed_limit, survival_by_value, text_table
+    from walkctl.sweep.runner import RowResult
+    from walkctl.sweep.suite import load_suite
+
+    plan = load_suite(EXPERIMENTS / "tolerance.yaml", [], seeds=3)
+    row = plan.rows[0]
+    assert row.seeds == (0, 1, 2)
+    outcomes = {(1.0, 0): True, (1.0, 1): True, (1.0, 2): True, (2.0, 0): True, (2.0, 1): False, (2.0, 2): True}
+    outcomes |= {(3.0, 0): False}
+    trials = [{"value": v, "seed": k, "survived": ok} for (v, k), ok in outcomes.items()]
+    result = RowResult(row, 1.0, (1.0, 2.0), "bracketed", trials)
+    assert survival_by_value(result) == [(1.0, 3, 3), (2.0, 2, 3), (3.0, 0, 1)]
+    assert single_seed_limit(result) == 2.0  # seed 0 alone survived 2 and fell at 3
+    assert "1-seed limit" in text_table([result]) and "2: 2/3" in markdown_table([result])
+    # one seed: the table keeps its old columns
+    one = load_suite(EXPERIMENTS / "tolerance.yaml", []).rows[0]  # the file's seeds: 1
+    assert "1-seed limit" not in text_table([RowResult(one, 1.0, (1.0, 2.0), "bracketed", [])])

@@ -103,7 +103,10 @@ def sweep(
     low: Annotated[float | None, typer.Option(help="low end of the range")] = None,
     high: Annotated[float | None, typer.Option(help="high end of the range")] = None,
     tolerance: Annotated[float | None, typer.Option(help="bracket width to stop at (default (high-low)/32)")] = None,
-    seeds: Annotated[int, typer.Option(help="seeds per value; a value passes if every seed survives")] = 1,
+    seeds: Annotated[
+        int | None,
+        typer.Option(help="seeds per value; a value passes if every seed survives (default 1, or the sweep file's)"),
+    ] = None,
     jobs: Annotated[
         int | None,
         typer.Option(
@@ -149,15 +152,15 @@ def sweep(
     try:
         if target.is_file() and is_suite_file(target):
             given = [n for n, v in (("--param", param), ("--low", low), ("--high", high), ("--tolerance", tolerance))
-                     if v is not None] + (["--seeds"] if seeds != 1 else []) + (["--grid"] if grid else [])  # fmt: skip
+                     if v is not None] + (["--grid"] if grid else [])  # fmt: skip
             if given:
                 _fail(f"{target} is a sweep file (it has rows: or param:); {', '.join(given)} belong in the file")
-            plan = load_suite(target, set_ or [])
+            plan = load_suite(target, set_ or [], seeds=seeds)
         else:
             missing = [n for n, v in (("--param", param), ("--low", low), ("--high", high)) if v is None]
             if missing:
                 _fail(f"{target}: sweeping one experiment needs {', '.join(missing)} (or pass a suite file with rows:)")
-            plan = single_sweep(target, param, low, high, tolerance, seeds, set_ or [], _grid(grid))  # type: ignore[arg-type]
+            plan = single_sweep(target, param, low, high, tolerance, seeds or 1, set_ or [], _grid(grid))  # type: ignore[arg-type]
     except ConfigError as err:
         _fail(str(err))
         raise

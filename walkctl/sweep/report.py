@@ -30,6 +30,36 @@ def limit_text(result: RowResult) -> str:
     return _num(result.limit)
 
 
+def survival_by_value(result: RowResult) -> list[tuple[float, int, int]]:
+    """(value, seeds that survived, seeds tried) for every value the row tried, ascending."""
+    counts: dict[float, list[int]] = {}
+    for trial in result.trials:
+        c = counts.setdefault(float(trial["value"]), [0, 0])
+        c[0] += bool(trial["survived"])
+        c[1] += 1
+    return [(v, s, n) for v, (s, n) in sorted(counts.items())]
+
+
+def single_seed_limit(result: RowResult) -> float | None:
+    """The limit the first seed alone gives from the same trials: the largest value it
+    survived below the smallest value at which it fell (None if it survived none there)."""
+    first = result.row.seeds[0]
+    mine = [(float(t["value"]), bool(t["survived"])) for t in result.trials if t["seed"] == first]
+    fell = min((v for v, ok in mine if not ok), default=math.inf)
+    below = [v for v, ok in mine if ok and v < fell]
+    return max(below) if below else None
+
+
+def _several_seeds(results: list[RowResult]) -> bool:
+    return any(len(r.row.seeds) > 1 for r in results)
+
+
+def survival_text(result: RowResult) -> str:
+    """'value: survived/tried' for each value tried (the values where some seed fell and some
+    survived show how much of the limit is luck)."""
+    return ", ".join(f"{_num(v)}: {s}/{n}" for v, s, n in survival_by_value(result))
+
+
 def table_rows(results: list[RowResult]) -> list[list[str]]:
     out = []
     for r in results:
@@ -40,27 +70,34 @@ def table_rows(results: list[RowResult]) -> list[list[str]]:
         verdict = ""
         if r.row.paper is not None and r.status in ("bracketed", "below low", "not monotone"):
             verdict = "below the paper" if (r.limit is None or r.limit < r.row.paper) else ""
-        out.append(
-            [
-                r.row.name,
-                r.row.param_label,
-                limit_text(r),
-                f"{_num(passing)} / {_num(failing)}",
-                _num(r.row.paper),
-                ratio,
-                str(len(r.trials)),
-                ", ".join(x for x in (r.status if r.status != "bracketed" else "", verdict) if x),
-            ]
-        )
+        cells = [
+            r.row.name,
+            r.row.param_label,
+            limit_text(r),
+            f"{_num(passing)} / {_num(failing)}",
+            _num(r.row.paper),
+            ratio,
+            str(len(r.trials)),
+        ]
+        if _several_seeds(results):
+            cells += [str(len(r.row.seeds)), _num(single_seed_limit(r))]
+        cells.append(", ".join(x for x in (r.status if r.status != "bracketed" else "", verdict) if x))
+        out.append(cells)
     return out
 
 
 HEADER = ["row", "parameter", "limit", "survived / fell", "paper", "ratio", "trials", "note"]
+SEED_COLUMNS = ["seeds", "1-seed limit"]  # with more than one seed per value, before "note"
+
+
+def header(results: list[RowResult]) -> list[str]:
+    return [*HEADER[:-1], *SEED_COLUMNS, HEADER[-1]] if _several_seeds(results) else HEADER
 
 
 def text_table(results: list[RowResult]) -> str:
-    rows = [HEADER, *table_rows(results)]
-    widths = [max(len(r[i]) for r in rows) for i in range(len(HEADER))]
+    head = header(results)
+    rows = [head, *table_rows(results)]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
@@ -68,9 +105,22 @@ def text_table(results: list[RowResult]) -> str:
 
 def markdown_table(results: list[RowResult]) -> str:
     rows = table_rows(results)
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    head = header(results)
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+    if _several_seeds(results):
+        lines += ["", "Survival by value (seeds that survived / seeds tried):", ""]
+        lines += [f"- {r.row.name}: {survival_text(r)}" for r in results]
     return "\n".join(lines)
+
+
+def _row_dict(result: RowResult) -> dict:
+    """limits.json's entry: the row's result, each value's survival and the first seed's limit."""
+    return {
+        **result.as_dict(),
+        "survival": [{"value": v, "survived": k, "tried": n} for v, k, n in survival_by_value(result)],
+        "single_seed_limit": single_seed_limit(result),
+    }
 
 
 def write_reports(
@@ -84,7 +134,7 @@ def write_reports(
     directory.mkdir(parents=True, exist_ok=True)
     limits = directory / "limits.json"
     limits.write_text(
-        json.dumps({"sweep": name, "wall_time": round(wall_s, 1), "rows": [r.as_dict() for r in results]}, indent=2)
+        json.dumps({"sweep": name, "wall_time": round(wall_s, 1), "rows": [_row_dict(r) for r in results]}, indent=2)
         + "\n"
     )
     md = directory / "results.md"

@@ -368,12 +368,15 @@ def _base_experiment(name: str, suite_path: Path) -> Path:
     return resolve_experiment(base) or base
 
 
-def load_suite(path: Path, overrides: Sequence[str] = ()) -> Sweep:
+def load_suite(path: Path, overrides: Sequence[str] = (), seeds: int | None = None) -> Sweep:
     """The sweep file's rows (a suite's ``rows:``, or the one sweep of a file with ``param:``),
     each bisected on its base experiment with the suite's ``set``, the row's ``set`` and then
     ``overrides`` (``--set PATH=VALUE`` from the command line, for every row: ``--set
     world.engine=mujoco`` runs the whole suite in MuJoCo) applied; a row with ``grid:`` becomes
-    one row per cell, the cell's coordinates applied last."""
+    one row per cell, the cell's coordinates applied last. Seeds per value: ``seeds``
+    (``--seeds``) if given, else the row's ``seeds``, else the file's."""
+    if seeds is not None and seeds < 1:
+        raise ConfigError(f"--seeds must be at least 1 (given: {seeds})")
     command_line = dict(parse_override(assignment) for assignment in overrides)
     try:
         tree = yaml.safe_load(path.read_text())
@@ -394,7 +397,7 @@ def load_suite(path: Path, overrides: Sequence[str] = ()) -> Sweep:
             row.low,
             row.high,
             row.tolerance,
-            row.seeds or suite.seeds,
+            seeds or row.seeds or suite.seeds,
             row.paper,
             where,
             row.grid,
