@@ -400,3 +400,39 @@ def test_urdf_shapes() -> None:
 def test_rpy_quaternion_matches_fixed_axis_rotation(rpy: tuple[float, float, float]) -> None:
     q = np.array(quaternion_xyzw_from_rpy(*rpy))
     np.testing.assert_allclose(rotation_from_quaternion_xyzw(q), rotation_from_rpy(*rpy), atol=1e-12)
+
+
+def test_margins_are_plotted_when_asked(tmp_path: Path) -> None:
+    """``margins=True`` (metrics on): the capture-point and CoP margins as two more series."""
+    path = tmp_path / "margins.rrd"
+    link_names = load_link_names(URDF)
+    positions, quaternions = zero_posture_link_poses(link_names)
+    with RerunRecorder(
+        path,
+        link_names=link_names,
+        link_shapes=[],
+        leg_joint_names=LEG_JOINTS,
+        experiment_name="margins",
+        margins=True,
+    ) as recorder:
+        for k in range(20):
+            recorder.log(
+                TickSample(
+                    time=k * DT_S,
+                    link_positions_in_world=positions,
+                    link_quaternions_xyzw_in_world=quaternions,
+                    com_position_in_world=np.zeros(3),
+                    com_velocity_in_world=np.zeros(3),
+                    v_ref=np.zeros(2),
+                    leg_torques=np.zeros(12),
+                    mpc_ms=0.0,
+                    wbc_ms=0.0,
+                    cp_margin=0.1 - 0.001 * k,
+                    cop_margin=0.05,
+                )
+            )
+    cp = np.array(column_values(path, "/plots/margins/capture_point", "Scalars:scalars")).ravel()
+    cop = np.array(column_values(path, "/plots/margins/cop", "Scalars:scalars")).ravel()
+    np.testing.assert_allclose(np.sort(cp), np.sort(0.1 - 0.001 * np.arange(20)))
+    np.testing.assert_allclose(cop, 0.05)
+    assert temporal_rows(path)["/plots/timing/wbc"] == 20  # the other series keep their place

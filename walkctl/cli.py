@@ -59,6 +59,10 @@ def run(
     no_recording: Annotated[bool, typer.Option("--no-recording", help="do not write a recording")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar, no summary print")] = False,
     gui: Annotated[bool, typer.Option("--gui", help="show the PyBullet GUI")] = False,
+    metrics: Annotated[
+        Path | None,
+        typer.Option(help="write Eurobench-style indicator files (one YAML each, with time series) to this folder"),
+    ] = None,
 ) -> None:
     """Run one experiment closed-loop at 1 kHz; exit 0 if the robot did not fall, 1 if it fell."""
     exp = _load(experiment, set_, duration)
@@ -68,7 +72,7 @@ def run(
     from walkctl.session import run_experiment
 
     try:
-        result = run_experiment(exp, recording=recording, quiet=quiet, gui=gui)
+        result = run_experiment(exp, recording=recording, quiet=quiet, gui=gui, metrics_dir=metrics)
     except WalkctlError as err:
         _fail(str(err))
         raise
@@ -249,3 +253,7 @@ class _SweepPrinter:
 
 def main() -> None:  # pragma: no cover
     sys.exit(app())
+
+
+if __name__ == "__main__":  # pragma: no cover  (python -m walkctl.cli ...)
+    app(prog_name="walkctl")

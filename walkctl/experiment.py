@@ -28,6 +28,13 @@ class Controller(Protocol):
     def compute(self, obs: Observation) -> ControlOutput: ...
 
 
+class Metrics(Protocol):
+    """What the loop hands a metrics collector (``walkctl.metrics.MetricsCollector``)."""
+
+    def update(self, obs: Observation, applied_torques: np.ndarray, contacts: Any) -> None: ...
+    def summary(self) -> dict[str, Any]: ...
+
+
 class Recorder(Protocol):
     def log(self, sample: Any) -> None: ...
     def event(self, time: float, text: str, level: str = "INFO") -> None: ...
@@ -176,6 +183,7 @@ class Summary:
     qp_failures: int = 0
     pushes: list[dict[str, Any]] = field(default_factory=list)  # as they began: PushSchedule
     recording: str | None = None
+    metrics: dict[str, Any] | None = None  # the scalar indicators (walkctl/metrics.py), None when off
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -209,8 +217,10 @@ class ClosedLoop:
         controller: Controller,
         recorder: Recorder | None = None,
         recorder_sample: Callable[..., Any] | None = None,
+        metrics: Metrics | None = None,
     ) -> None:
         self.exp, self.model, self.world, self.controller = exp, model, world, controller
+        self.metrics = metrics
         self.recorder = recorder
         self.recorder_sample = recorder_sample
         noise = exp.perturbations.noise
@@ -278,6 +288,8 @@ class ClosedLoop:
         noisy = self.noise.apply if self.noise.enabled else None
         compute, clock = self.controller.compute, time.perf_counter
         effort_limit, ratio_buffer = self.effort_limit, self._torque_ratio
+        metrics = self.metrics.update if self.metrics is not None else None
+        foot_contacts = world.foot_contacts if metrics is not None else None
         first = self._k
         k = first - 1
         wall_before = self._wall
@@ -313,10 +325,12 @@ class ClosedLoop:
                     if not schedule.pending:
                         schedule = None
                 # the world works in the model's joint order (it was built with model.joint_names)
-                world.step(out.torques)
+                applied = world.step(out.torques)
+                obs_before, obs_true = obs_true, world.observe()
+                if metrics is not None:
+                    metrics(obs_true, applied, foot_contacts())  # the truth after the step
                 if recorder is not None and sample is not None:
-                    recorder.log(sample(world, obs_true, out, self.leg_index))
-                obs_true = world.observe()
+                    recorder.log(sample(world, obs_before, out, self.leg_index))
                 reason = detect_fall(world, obs_true)
                 if reason is not None:
                     summary.fell, summary.fall_time, summary.fall_reason = True, round(obs_true.time, 4), reason
@@ -347,6 +361,7 @@ class ClosedLoop:
         summary.tick_ms = self._tick.summary()
         summary.mpc_ms, summary.wbc_ms = self._mpc.summary(False), self._wbc.summary(False)
         summary.pushes = [dict(entry) for entry in self._push_schedule.applied]
+        summary.metrics = self.metrics.summary() if self.metrics is not None else None
         return summary
 
     def run(self, duration: float, progress: Callable[[float, float], None] | None = None) -> Summary:

@@ -34,6 +34,9 @@ class Session:
     """World, controller, recorder and closed loop of one experiment, ready to step.
 
     ``recording``: a ``.rrd`` file to record to (None: no recording). ``gui``: PyBullet's GUI.
+    ``metrics``: collect the run's indicators (walkctl/metrics.py; the summary's ``metrics``
+    object); ``metrics_dir``: also keep their time series and write one Eurobench-style YAML
+    file per indicator there when the session closes (implies ``metrics``).
     Hooks for tools that fingerprint or inspect a run (benchmarks/identity.py):
     ``wrap_controller(controller) -> controller`` replaces the controller the loop calls (e.g. a
     wrapper that sees every output), ``on_sample(sample)`` is called with every TickSample the
@@ -49,6 +52,8 @@ class Session:
         recording: Path | str | None = None,
         gui: bool = False,
         *,
+        metrics: bool = True,
+        metrics_dir: Path | str | None = None,
         wrap_controller: Callable[[Any], Any] | None = None,
         on_sample: Callable[[Any], None] | None = None,
     ) -> None:
@@ -61,6 +66,8 @@ class Session:
         self.recording = Path(recording) if recording is not None else None
         self.recorder = None
         self.world = None
+        self.metrics = None
+        self.metrics_dir = Path(metrics_dir) if metrics_dir is not None else None
         self._closed = False
         self.model = model = RobotModel(urdf_path(exp.robot.model))
         nominal_q = model.standing_configuration()
@@ -71,6 +78,10 @@ class Session:
             if wrap_controller is not None:
                 controller = wrap_controller(controller)
             self.controller = controller
+            if metrics or self.metrics_dir is not None:
+                from walkctl.metrics import MetricsCollector
+
+                self.metrics = MetricsCollector(model, world.dt, world.joint_names, series=self.metrics_dir is not None)
             sampler = None
             if self.recording is not None:
                 from walkctl.record.rerun import RerunRecorder
@@ -83,6 +94,7 @@ class Session:
                     link_shapes=load_link_shapes(model.urdf_path),
                     leg_joint_names=list(LEG_JOINT_NAMES),
                     experiment_name=exp.name,
+                    margins=self.metrics is not None,
                 )
                 if world.height_grid is not None:
                     self.recorder.log_terrain(*world.height_grid.mesh())
@@ -92,8 +104,8 @@ class Session:
                         np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float),
                         np.array([[0, 1, 2], [0, 2, 3]]),
                     )
-                sampler = Sampler(model, on_sample)
-            self.loop = ClosedLoop(exp, model, world, controller, self.recorder, sampler)
+                sampler = Sampler(model, on_sample, self.metrics)
+            self.loop = ClosedLoop(exp, model, world, controller, self.recorder, sampler, self.metrics)
             self.loop.start(exp.duration)
         except BaseException:
             self.close()
@@ -171,16 +183,29 @@ class Session:
         if self.recorder is not None:
             self.recorder.event(when, f"push (session): {list(force)} N on {link} for {duration} s")
 
+    # --- metrics --------------------------------------------------------------------------------
+
+    def write_metrics(self, directory: Path | str | None = None) -> list[Path]:
+        """Write the indicators so far, one YAML file each, to ``directory`` (default: the
+        session's ``metrics_dir``); the files written. Time series only with ``metrics_dir``."""
+        directory = directory if directory is not None else self.metrics_dir
+        if self.metrics is None or directory is None:
+            raise WalkctlError("no metrics to write: build the session with metrics=True or a metrics_dir")
+        return self.metrics.write(directory)
+
     # --- closing --------------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Close the recorder (the file is complete) and the simulator. Idempotent."""
+        """Close the recorder (the file is complete), write the metrics files (with a
+        ``metrics_dir``) and close the simulator. Idempotent."""
         if self._closed:
             return
         self._closed = True
         try:
             if self.recorder is not None:
                 self.recorder.close()
+            if self.metrics is not None and self.metrics_dir is not None and self.metrics.ticks:
+                self.metrics.write(self.metrics_dir)
         finally:
             if self.world is not None:
                 self.world.close()
@@ -198,14 +223,18 @@ def run_experiment(
     quiet: bool = True,
     gui: bool = False,
     progress: Progress | None = None,
+    *,
+    metrics: bool = True,
+    metrics_dir: Path | str | None = None,
 ) -> dict[str, Any]:
     """Run ``exp`` for its whole duration (or up to a fall); return the summary dict of
     ``walkctl run``. ``progress(sim_time, wall)`` is called every 100 ticks; without one and
-    with ``quiet=False``, a progress bar is drawn on stderr."""
+    with ``quiet=False``, a progress bar is drawn on stderr. ``metrics``/``metrics_dir``: as
+    :class:`Session` (the indicator files are written when the run ends)."""
     bar = ProgressBar(exp.duration) if progress is None and not quiet else None
     report = bar.update if bar is not None else progress
     try:
-        with Session(exp, recording=recording, gui=gui) as session:
+        with Session(exp, recording=recording, gui=gui, metrics=metrics, metrics_dir=metrics_dir) as session:
             session.loop.step(session.loop.n_ticks, report)
             if report is not None:
                 report(session.time, session.loop.wall)
@@ -217,9 +246,10 @@ def run_experiment(
 
 class Sampler:
     """Turns the loop's state into the recorder's TickSample (link poses every 10th tick, the
-    swing arc every 50th). ``on_sample(sample)``, if given, sees every sample."""
+    swing arc every 50th; the capture-point and CoP margins from ``metrics``, if any).
+    ``on_sample(sample)``, if given, sees every sample."""
 
-    def __init__(self, model, on_sample: Callable[[Any], None] | None = None) -> None:
+    def __init__(self, model, on_sample: Callable[[Any], None] | None = None, metrics=None) -> None:
         import pinocchio
 
         from walkctl.record.sample import TickSample
@@ -227,6 +257,7 @@ class Sampler:
 
         self.model = model
         self.on_sample = on_sample
+        self.metrics = metrics
         self.count = 0
         self._poses = None
         self._arc = None
@@ -255,6 +286,8 @@ class Sampler:
             swing_arc_in_world=self._arc,
             push=pushes[0] if pushes else None,
         )
+        if self.metrics is not None:
+            sample.cp_margin, sample.cop_margin = self.metrics.cp_margin, self.metrics.cop_margin
         if self.on_sample is not None:
             self.on_sample(sample)
         return sample

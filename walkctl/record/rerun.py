@@ -50,6 +50,8 @@ SIDE_COLORS = {"left": (60, 120, 230, 255), "right": (230, 80, 60, 255)}
 _SIDE_INDEX = {side: i for i, side in enumerate(SIDE_COLORS)}
 _SIDE_COLOR_TABLE = np.array(list(SIDE_COLORS.values()), dtype=np.uint8)
 PLAN_COLOR = (80, 200, 120, 140)
+#: The metrics' margins [m] (``margins=True``): capture point and CoP to the support polygon's edge.
+MARGIN_PATHS = ("plots/margins/capture_point", "plots/margins/cop")
 EVENT_LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")
 
 
@@ -157,6 +159,7 @@ class RerunRecorder:
         pose_every: int = 10,
         recording_id: str | None = None,
         write_footer: bool = True,
+        margins: bool = False,
     ) -> None:
         if not link_names:
             raise ValueError("link_names is empty: the recorder needs the robot's links")
@@ -187,7 +190,9 @@ class RerunRecorder:
             *(f"plots/torque/{joint}" for joint in leg_joint_names),
             "plots/timing/mpc",
             "plots/timing/wbc",
+            *(MARGIN_PATHS if margins else ()),
         ]
+        self._margins = margins
         self._n_leg_joints = len(leg_joint_names)
         self._time_s = np.zeros(flush_every)
         self._scalars = np.zeros((len(self._scalar_paths), flush_every))  # one contiguous row per series
@@ -264,8 +269,12 @@ class RerunRecorder:
         column[0:2] = sample.com_velocity_in_world[:2]
         column[2:4] = sample.v_ref
         column[4 : 4 + self._n_leg_joints] = sample.leg_torques
-        column[-2] = sample.mpc_ms
-        column[-1] = sample.wbc_ms
+        n = 4 + self._n_leg_joints
+        column[n] = sample.mpc_ms
+        column[n + 1] = sample.wbc_ms
+        if self._margins:
+            column[n + 2] = sample.cp_margin
+            column[n + 3] = sample.cop_margin
         self._n_buffered += 1
 
         on_pose_tick = self._tick % self._pose_every == 0
@@ -511,6 +520,7 @@ def _series_name(path: str) -> str:
         "v_ref": f"v_ref {component} [m/s]",
         "torque": f"{component} [N m]",
         "timing": f"{component} [ms]",
+        "margins": f"{component.replace('_', ' ')} margin [m]",
     }[quantity]
 
 
@@ -536,7 +546,8 @@ def _vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 def _default_blueprint(tracked_link: str) -> rrb.Blueprint:
-    """The 3D world beside a column of plots: CoM velocity vs v_ref, leg torques, timing, events."""
+    """The 3D world beside a column of plots: CoM velocity vs v_ref, leg torques, timing, the
+    metrics' margins (empty without metrics), events."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(
@@ -558,8 +569,9 @@ def _default_blueprint(tracked_link: str) -> rrb.Blueprint:
                 ),
                 rrb.TimeSeriesView(name="leg torques [N m]", origin="/plots/torque"),
                 rrb.TimeSeriesView(name="MPC / WBC time [ms]", origin="/plots/timing"),
+                rrb.TimeSeriesView(name="capture point / CoP margin [m] (+ inside)", origin="/plots/margins"),
                 rrb.TextLogView(name="events", origin="/events"),
-                row_shares=[3, 3, 2, 2],
+                row_shares=[3, 3, 2, 2, 2],
             ),
             column_shares=[3, 2],
         ),

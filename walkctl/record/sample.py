@@ -35,3 +35,5 @@ class TickSample:
     planned_footsteps_in_world: np.ndarray | None = None  # (N, 3) P[1..N]
     swing_arc_in_world: np.ndarray | None = None  # (K, 3) the current swing-foot arc
     push: tuple[np.ndarray, np.ndarray] | None = None  # (application point [m], force [N]) while a push acts
+    cp_margin: float = float("nan")  # [m] capture point to the support polygon's edge, + inside (metrics)
+    cop_margin: float = float("nan")  # [m] CoP to the support polygon's edge, + inside (metrics)

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -27,6 +27,23 @@ ENGINES = ("pybullet", "mujoco")
 
 #: Links whose ground contact is normal; any other link touching the ground is a fall.
 FOOT_LINKS = ("l_foot", "r_foot")
+
+
+class FootContact(NamedTuple):
+    """One foot's ground contact over the last step, from the simulator's contact solve.
+
+    ``force_in_world`` is the sum of the contact forces the ground exerts on the foot (normal
+    and friction) [N, world frame]; ``points_in_world`` (k, 3) the contact points on the
+    ground [m]; ``normal_forces`` (k,) each point's force along its contact normal [N]. A foot
+    off the ground has k = 0 and a zero force."""
+
+    force_in_world: np.ndarray
+    points_in_world: np.ndarray
+    normal_forces: np.ndarray
+
+
+NO_CONTACT_POINTS = np.zeros((0, 3))
+NO_CONTACT_FORCES = np.zeros(0)
 
 
 @dataclass(frozen=True)
@@ -115,6 +132,12 @@ class World(Protocol):
 
     def foot_contact_forces(self) -> dict[str, float]:
         """Normal force [N] of each foot on the ground."""
+        ...
+
+    def foot_contacts(self) -> dict[str, FootContact]:
+        """Each foot's (``FOOT_LINKS``) contact with the ground over the last step: the total
+        force on it in the world frame, its contact points and their normal forces (the
+        metrics' ground truth: CoP, support polygon, force ratios, impacts)."""
         ...
 
     def link_poses(self) -> tuple[np.ndarray, np.ndarray]:

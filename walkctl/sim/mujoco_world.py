@@ -36,7 +36,15 @@ import numpy as np
 from walkctl import WalkctlError
 from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
-from walkctl.sim.base import FOOT_LINKS, TerrainSpec, WorldSpec, sole_corners_in_foot
+from walkctl.sim.base import (
+    FOOT_LINKS,
+    NO_CONTACT_FORCES,
+    NO_CONTACT_POINTS,
+    FootContact,
+    TerrainSpec,
+    WorldSpec,
+    sole_corners_in_foot,
+)
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.servo import JointDrive
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
@@ -339,6 +347,10 @@ class MujocoWorld:
         #: the ground's geoms (the plane, or the pieces and the height field): the world body's
         self._is_ground_geom = m.geom_bodyid == 0
         self._foot_bodies = {self._body_of_link[n]: n for n in FOOT_LINKS}
+        self._foot_body_of_link = tuple((n, self._body_of_link[n]) for n in FOOT_LINKS)
+        self._is_ground_list = self._is_ground_geom.tolist()
+        self._geom_body_list = m.geom_bodyid.tolist()
+        self._contacts_step, self._contacts, self._robot_is_geom2 = -1, [], []
         self.drive = JointDrive(
             self.joint_names,
             self.effort_limit,
@@ -371,6 +383,7 @@ class MujocoWorld:
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
         self._kinematics_step = self.step_count if self._kin_data is d else -1
+        self._contacts_step = -1
         self.drive.hold(joint_positions)
 
     # --- the loop ------------------------------------------------------------------------------
@@ -451,17 +464,24 @@ class MujocoWorld:
             out.append((d.xipos[self._body_of_link[push.link]].copy(), np.array(push.force_in_world, float)))
         return out
 
-    def _ground_contacts(self):
-        """(contact index, robot body) of the last step's robot-ground contacts."""
-        m, d = self.model, self.data
-        ground = self._is_ground_geom
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if ground[g1]:
-                yield i, int(m.geom_bodyid[g2])
-            elif ground[g2]:
-                yield i, int(m.geom_bodyid[g1])
+    def _ground_contacts(self) -> list[tuple[int, int]]:
+        """(contact index, robot body) of the last step's robot-ground contacts, read once per
+        step (the fall rule and the metrics both ask every tick); ``_robot_is_geom2`` beside."""
+        if self._contacts_step != self.step_count:
+            found, robot_is_geom2 = [], []
+            d = self.data
+            if d.ncon:
+                ground, bodies = self._is_ground_list, self._geom_body_list
+                con = d.contact
+                for i, (g1, g2) in enumerate(zip(con.geom1.tolist(), con.geom2.tolist(), strict=True)):
+                    if ground[g1]:
+                        found.append((i, bodies[g2]))
+                        robot_is_geom2.append(True)
+                    elif ground[g2]:
+                        found.append((i, bodies[g1]))
+                        robot_is_geom2.append(False)
+            self._contacts, self._robot_is_geom2, self._contacts_step = found, robot_is_geom2, self.step_count
+        return self._contacts
 
     def non_foot_ground_contacts(self) -> list[str]:
         """Names of robot links other than the feet touching the ground now."""
@@ -476,6 +496,53 @@ class MujocoWorld:
             if name is not None:
                 mujoco.mj_contactForce(self.model, self.data, i, self._force6)
                 out[name] += float(self._force6[0])  # contact frame: x is the normal
+        return out
+
+    def foot_contacts(self) -> dict[str, FootContact]:
+        """Each foot's contact over the last step. A contact's force in its contact frame
+        (x the normal, from geom1 to geom2; the frame's rows are its axes in world) is the
+        force geom1 exerts on geom2: with the elliptic cone and condim 3 of every geom here,
+        its 3 ``efc_force`` rows, which ``mj_contactForce`` copies. Rotated to the world,
+        negated where the foot is geom1. Points: ``contact.pos`` (midway between the surfaces)."""
+        rows: dict[int, list] = {}
+        contacts = self._ground_contacts()
+        if contacts:
+            # Python floats over the few contacts: NumPy's per-call cost would dominate
+            d = self.data
+            con = d.contact
+            efc = d.efc_force.tolist()
+            address = con.efc_address.tolist()
+            frames, positions = con.frame.tolist(), con.pos.tolist()
+            feet = self._foot_bodies
+            for (i, b), robot_is_geom2 in zip(contacts, self._robot_is_geom2, strict=True):
+                a = address[i]
+                if a < 0 or b not in feet:
+                    continue  # a contact without a constraint has no force
+                if robot_is_geom2:
+                    fn, f1, f2 = efc[a], efc[a + 1], efc[a + 2]
+                else:  # the opposite force
+                    fn, f1, f2 = -efc[a], -efc[a + 1], -efc[a + 2]
+                r = frames[i]  # rows: the normal and the two tangents in world
+                rows.setdefault(b, []).append(
+                    (
+                        fn * r[0] + f1 * r[3] + f2 * r[6],
+                        fn * r[1] + f1 * r[4] + f2 * r[7],
+                        fn * r[2] + f1 * r[5] + f2 * r[8],
+                        abs(fn),
+                        positions[i],
+                    )
+                )
+        out = {}
+        for name, b in self._foot_body_of_link:
+            found = rows.get(b)
+            if not found:
+                out[name] = FootContact(np.zeros(3), NO_CONTACT_POINTS, NO_CONTACT_FORCES)
+                continue
+            out[name] = FootContact(
+                np.array((sum(c[0] for c in found), sum(c[1] for c in found), sum(c[2] for c in found))),
+                np.array([c[4] for c in found]),
+                np.array([c[3] for c in found]),
+            )
         return out
 
     def link_poses(self) -> tuple[np.ndarray, np.ndarray]:

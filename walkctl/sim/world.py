@@ -19,7 +19,14 @@ from walkctl.constants import GRAVITY
 from walkctl.robot.state import Observation
 from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim._pybullet import quiet_stdout
-from walkctl.sim.base import FOOT_LINKS, WorldSpec, sole_corners_in_foot
+from walkctl.sim.base import (
+    FOOT_LINKS,
+    NO_CONTACT_FORCES,
+    NO_CONTACT_POINTS,
+    FootContact,
+    WorldSpec,
+    sole_corners_in_foot,
+)
 from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors
 from walkctl.sim.servo import JointDrive
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
@@ -122,6 +129,8 @@ class World:
         self.link_names = list(self.link_index)
         self._link_state_indices = [self.link_index[n] for n in self.link_names[1:]]
         self.foot_link_indices = {self.link_index[n] for n in FOOT_LINKS}
+        self._foot_links = tuple((n, self.link_index[n]) for n in FOOT_LINKS)
+        self._contacts_step, self._contacts = -1, ()
         dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         self._base_inertial_position_in_link = np.array(dyn[3])
         self._base_inertial_quaternion_in_link = np.array(dyn[4])
@@ -174,6 +183,7 @@ class World:
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
         self.drive.hold(joint_positions)
         self._joint_cache = None
+        self._contacts_step = -1
 
     # --- the loop ------------------------------------------------------------------------------
 
@@ -257,20 +267,49 @@ class World:
             out.append((np.array(point), np.array(push.force_in_world, float)))
         return out
 
+    def _ground_contacts(self) -> tuple:
+        """``getContactPoints(robot, ground)`` of the last step, read once per step (the fall
+        rule and the metrics both ask every tick)."""
+        if self._contacts_step != self.step_count:
+            self._contacts = p.getContactPoints(self.robot, self.ground, physicsClientId=self.client)
+            self._contacts_step = self.step_count
+        return self._contacts
+
     def non_foot_ground_contacts(self) -> list[str]:
         """Names of robot links other than the feet touching the ground now."""
-        contacts = p.getContactPoints(self.robot, self.ground, physicsClientId=self.client)
-        names = {c[3] for c in contacts if c[3] not in self.foot_link_indices}
+        names = {c[3] for c in self._ground_contacts() if c[3] not in self.foot_link_indices}
         return sorted(self.link_names[[*self.link_index.values()].index(i)] for i in names)
 
     def foot_contact_forces(self) -> dict[str, float]:
         """Total normal force [N] of each foot on the ground."""
-        contacts = p.getContactPoints(self.robot, self.ground, physicsClientId=self.client)
         out = dict.fromkeys(FOOT_LINKS, 0.0)
-        for c in contacts:
+        for c in self._ground_contacts():
             for name in FOOT_LINKS:
                 if c[3] == self.link_index[name]:
                     out[name] += c[9]
+        return out
+
+    def foot_contacts(self) -> dict[str, FootContact]:
+        """Each foot's contact over the last step (``getContactPoints``, robot as body A): the
+        force on the foot is, per point, ``normalForce`` along ``contactNormalOnB`` (from the
+        ground to the robot) plus the two lateral friction forces along their directions; the
+        points are on the ground (``positionOnB``)."""
+        contacts = self._ground_contacts()
+        out = {}
+        for name, link in self._foot_links:
+            rows = [c for c in contacts if c[3] == link]
+            if not rows:
+                out[name] = FootContact(np.zeros(3), NO_CONTACT_POINTS, NO_CONTACT_FORCES)
+                continue
+            fx = fy = fz = 0.0
+            for c in rows:  # Python floats: a handful of points, NumPy's per-call cost would dominate
+                fn, f1, f2, n, d1, d2 = c[9], c[10], c[12], c[7], c[11], c[13]
+                fx += fn * n[0] + f1 * d1[0] + f2 * d2[0]
+                fy += fn * n[1] + f1 * d1[1] + f2 * d2[1]
+                fz += fn * n[2] + f1 * d1[2] + f2 * d2[2]
+            out[name] = FootContact(
+                np.array((fx, fy, fz)), np.array([c[6] for c in rows]), np.array([c[9] for c in rows])
+            )
         return out
 
     def link_poses(self) -> tuple[np.ndarray, np.ndarray]:
