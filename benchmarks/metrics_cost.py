@@ -11,9 +11,14 @@ asserts nothing.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
-import walkctl
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this tree's walkctl, even where another is installed
+
+import walkctl  # noqa: E402
 
 
 def timed(function, totals: list[float]):
@@ -36,6 +41,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--engine", default="pybullet")
     args = parser.parse_args()
+    print(f"walkctl from {Path(walkctl.__file__).parent}", flush=True)
     exp = walkctl.load_experiment(args.experiment, overrides=[f"world.engine={args.engine}"])
     fall_query_off = None
     for metrics in (False, True):
