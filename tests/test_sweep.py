@@ -305,3 +305,15 @@ def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> 
     # one seed: the table keeps its old columns
     one = load_suite(EXPERIMENTS / "tolerance.yaml", []).rows[0]  # the file's seeds: 1
     assert "1-seed limit" not in text_table([RowResult(one, 1.0, (1.0, 2.0), "bracketed", [])])
+
+
+def test_a_trial_keeps_the_run_s_scalar_margins() -> None:
+    """Issue #16: a limit or a map can be read with margins: each trial keeps the summary's
+    scalar metrics (not the per-joint torque RMS); a run without metrics keeps null."""
+    from walkctl.sweep.runner import TRIAL_METRICS, trial_metrics
+
+    metrics = {key: float(i) for i, key in enumerate(TRIAL_METRICS)} | {"torque_rms_nm": {"l_leg_kny": 1.0}}
+    kept = trial_metrics(metrics)
+    assert list(kept) == list(TRIAL_METRICS) and kept["cp_margin_min_m"] == 0.0
+    assert "torque_rms_nm" not in kept
+    assert trial_metrics(None) is None

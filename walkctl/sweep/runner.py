@@ -48,6 +48,33 @@ def run_trial(tree: dict, source: str) -> dict:
     return run_experiment(exp, recording=None, quiet=True)
 
 
+#: The summary's scalar metrics a trial keeps (walkctl/metrics.py, docs/metrics.md), so a
+#: limit or a map can be read with its margins, not only survive / fall. Per-joint torque
+#: RMS (12 numbers a trial) stays out.
+TRIAL_METRICS = (
+    "cp_margin_min_m",
+    "cp_margin_step_min_mean_m",
+    "cop_margin_min_m",
+    "step_count",
+    "step_length_mean_m",
+    "step_width_mean_m",
+    "step_duration_std_s",
+    "cost_of_transport",
+    "impact_peak_max_bw",
+    "foot_slip_max_m",
+    "tilt_max_deg",
+    "yaw_error_max_deg",
+    "angular_momentum_max",
+)
+
+
+def trial_metrics(metrics: dict | None) -> dict | None:
+    """The kept scalar metrics of a summary's ``metrics`` (None when the run had none)."""
+    if not metrics:
+        return None
+    return {key: metrics.get(key) for key in TRIAL_METRICS}
+
+
 # --- the trials file ----------------------------------------------------------------------
 
 
@@ -292,6 +319,7 @@ class SweepRunner:
             "steps_taken": summary["steps_taken"],
             "max_torque_ratio": summary["max_torque_ratio"],
             "qp_failures": summary["qp_failures"],
+            "metrics": trial_metrics(summary.get("metrics")),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
 
