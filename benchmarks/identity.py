@@ -1,7 +1,7 @@
 """Fingerprint of closed-loop runs, to check that a performance change leaves the results
 bitwise unchanged.
 
-    python benchmarks/identity.py OUT.json [--seconds 6] [--only walk stand ...]
+    python benchmarks/identity.py OUT.json [--seconds 6] [--only walk stand ...] [--set PATH=VALUE ...]
     python benchmarks/identity.py --compare A.json B.json
 
 For each scenario it runs a ``walkctl.session.Session`` as ``walkctl run`` does, with the controller's
@@ -65,7 +65,7 @@ def _update_array(h, value) -> None:
         h.update(a.tobytes())
 
 
-def run(name: str, seconds: float) -> dict:
+def run(name: str, seconds: float, extra: list[str] | None = None) -> dict:
     import walkctl
     from walkctl.config import load_experiment
     from walkctl.session import Session
@@ -100,7 +100,7 @@ def run(name: str, seconds: float) -> dict:
         hasher.n_samples += 1
 
     experiment, overrides = SCENARIOS[name]
-    exp = load_experiment(ROOT / "experiments" / experiment, [*overrides, f"duration={seconds}"])
+    exp = load_experiment(ROOT / "experiments" / experiment, [*overrides, *(extra or []), f"duration={seconds}"])
     recording = Path(tempfile.mkdtemp()) / "identity.rrd" if name == "walk_recorded" else None
     # walkctl run's construction path, with the two hooks that see every tick's torques and samples
     with Session(exp, recording=recording, wrap_controller=HashingController, on_sample=hash_sample) as session:
@@ -122,6 +122,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=6.0)
     parser.add_argument("--only", nargs="*", default=list(SCENARIOS))
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"))
+    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="on every scenario")
     args = parser.parse_args()
     if args.compare:
         a, b = (json.loads(p.read_text()) for p in args.compare)
@@ -147,7 +148,7 @@ def main() -> None:
                     if ra.get(k) != rb.get(k):
                         print(f"  {k}: {ra.get(k)} != {rb.get(k)}")
         raise SystemExit(0 if same else 1)
-    result = {name: run(name, args.seconds) for name in args.only}
+    result = {name: run(name, args.seconds, args.set) for name in args.only}
     for name, r in result.items():
         print(
             f"{name:14s} ticks {r['ticks']} torques {r['torques_sha256'][:16]} samples {r['samples']}"
