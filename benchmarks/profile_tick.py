@@ -73,6 +73,8 @@ PARTS = [
     ("rec log", "recorder", "RerunRecorder.log less flush: copy into buffers"),
     ("rec flush", "recorder", "RerunRecorder._flush: send_columns every 5000 ticks"),
     ("rec events", "recorder", "RerunRecorder.touchdown / event"),
+    ("foot contacts", "metrics", "World.foot_contacts: per-foot contact forces and points, for the metrics"),
+    ("metrics update", "metrics", "MetricsCollector.update: margins, steps, work, torques (walkctl/metrics.py)"),
 ]
 LABELS = [p[0] for p in PARTS]
 
@@ -154,6 +156,9 @@ def instrument(session: Session, prof: Profiler) -> None:
     world.link_poses = w("rec link poses", world.link_poses)  # only the recorder's sampler calls it
     experiment_module.detect_fall = prof.wrap_tick_end("fall check", experiment_module.detect_fall)
     # the loop binds these at the start of step(): patch before it runs
+    if loop.metrics is not None:
+        world.foot_contacts = w("foot contacts", world.foot_contacts)
+        loop.metrics.update = w("metrics update", loop.metrics.update)
     loop.noise.apply = w("noise", loop.noise.apply)
     loop.delay.push = w("delay", loop.delay.push)
     if isinstance(controller, FilteredController):
