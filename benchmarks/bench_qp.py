@@ -1,7 +1,7 @@
 """The QP solvers on the QPs of a real walking run with a push: OSQP (the project's settings and
 variants) and DAQP, each against an exact reference.
 
-    python benchmarks/bench_qp.py [--seconds 6.5] [--push-start 4.0] [--push 40]
+    python benchmarks/bench_qp.py [--seconds 6.5] [--push-start 4.0] [--push 40] [--set PATH=VALUE ...]
 
 1. Capture: one closed-loop run (experiments/push.yaml, 0.4 m/s, its pushes replaced by one
    lateral push at ``--push-start`` on the pelvis, ``--seconds`` long), with the default
@@ -97,14 +97,14 @@ class _Recorder:
         return result
 
 
-def capture(seconds: float, push_start: float, push: float) -> dict:
+def capture(seconds: float, push_start: float, push: float, extra: list[str] | None = None) -> dict:
     """The QPs of one closed-loop run (step 1 of the module docstring)."""
     overrides = [
         f"duration={seconds}",
         "controller.v_ref=[0.4,0.0]",
         f"perturbations.pushes=[{{start: {push_start}, duration: 0.5, force: [0.0, {push}, 0.0], link: pelvis}}]",
     ]
-    exp = load_experiment(ROOT / "experiments" / "push.yaml", overrides)
+    exp = load_experiment(ROOT / "experiments" / "push.yaml", [*overrides, *(extra or [])])
     recorders: list[_Recorder] = []
     mpc_recorders: list[_Recorder] = []
     make_wbc, make_mpc = qp_module.make_problem, footsteps_module.make_problem
@@ -306,9 +306,16 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=6.5)
     parser.add_argument("--push-start", type=float, default=4.0, help="[s]")
     parser.add_argument("--push", type=float, default=40.0, help="lateral force on the pelvis for 0.5 s [N]")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="on the captured run, e.g. controller.wbc.weights.internal_wrench=1e-4 (the QPs then have that term)",
+    )
     args = parser.parse_args()
 
-    run = capture(args.seconds, args.push_start, args.push)
+    run = capture(args.seconds, args.push_start, args.push, args.set)
     wbc_rec, mpc_rec, ticks = run["wbc"], run["mpc"], run["ticks"]
     wbc = run["controller"].wbc
     double = np.array([d for _, d in ticks])
