@@ -25,6 +25,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import time
 from collections.abc import Callable, Hashable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -156,6 +157,12 @@ class LocalExecutor:
             if process.is_alive():
                 process.kill()
                 process.join(timeout=5)
+        # The pool's own manager thread reaps its workers too: when it wins the race for a
+        # worker's exit status, this thread's join returns while is_alive() still says True
+        # until that thread has recorded it (a few ms). Wait for the record, not only the exit.
+        deadline = time.monotonic() + 5.0
+        while any(p.is_alive() for p in processes) and time.monotonic() < deadline:
+            time.sleep(0.005)
         pool.shutdown(wait=False, cancel_futures=True)
 
 
