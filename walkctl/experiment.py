@@ -14,6 +14,7 @@ import numpy as np
 from walkctl.config import Experiment
 from walkctl.control.types import ControlOutput
 from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
+from walkctl.robot.rotations import yaw_from_quat_xyzw
 from walkctl.robot.state import Observation
 from walkctl.sim.base import TerrainSpec, World, WorldSpec
 from walkctl.sim.perturbations import DelayLine, Push, SensorNoise, delay_ticks
@@ -105,8 +106,7 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
 
 def heading_yaw(obs: Observation) -> float:
     """The pelvis's heading [rad]: the yaw of its x axis projected on the ground."""
-    x, y, z, w = obs.quaternion_base_in_world_xyzw
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return yaw_from_quat_xyzw(obs.quaternion_base_in_world_xyzw)
 
 
 class PushSchedule:

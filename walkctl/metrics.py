@@ -22,7 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 from walkctl.constants import GRAVITY
-from walkctl.robot.model import LEG_JOINT_NAMES, SIDE_PREFIX, SIDES, RobotModel
+from walkctl.robot.model import LEG_JOINT_NAMES, SIDE_PREFIX, SIDES, RobotModel, state_from_observation
+from walkctl.robot.rotations import yaw_from_quat_xyzw
 from walkctl.robot.state import Observation
 
 #: A foot is in contact while the vertical ground force on it exceeds this fraction of m g.
@@ -182,42 +183,13 @@ def force_ratios(force_in_world: Sequence[float]) -> tuple[float, float]:
     return abs(fx) / fz, abs(fy) / fz
 
 
-def _configuration(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio (q, v) of an observation: ``state_from_observation`` in Python floats (the
-    base twist rotated to the base frame by the normalised quaternion's R^T)."""
-    x, y, z, w = obs.quaternion_base_in_world_xyzw.tolist()
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-    r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
-    r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-    lx, ly, lz = obs.linear_velocity_base_in_world.tolist()
-    ax, ay, az = obs.angular_velocity_base_in_world.tolist()
-    px, py, pz = obs.position_base_in_world.tolist()
-    q = np.concatenate(((px, py, pz, x, y, z, w), obs.joint_positions))
-    v = np.concatenate(
-        (
-            (
-                r00 * lx + r10 * ly + r20 * lz,
-                r01 * lx + r11 * ly + r21 * lz,
-                r02 * lx + r12 * ly + r22 * lz,
-                r00 * ax + r10 * ay + r20 * az,
-                r01 * ax + r11 * ay + r21 * az,
-                r02 * ax + r12 * ay + r22 * az,
-            ),
-            obs.joint_velocities,
-        )
-    )
-    return q, v
-
-
 def _roll_pitch_yaw(quat_xyzw: Sequence[float]) -> tuple[float, float, float, float]:
     """Roll, pitch, yaw (Z-Y-X Euler) and tilt (angle between the base's z axis and the
     vertical) [rad] of a unit quaternion."""
     x, y, z, w = quat_xyzw
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    yaw = yaw_from_quat_xyzw(quat_xyzw)
     tilt = math.acos(max(-1.0, min(1.0, 1 - 2 * (x * x + y * y))))
     return roll, pitch, yaw, tilt
 
@@ -384,7 +356,7 @@ class MetricsCollector:
         """The state's indicators at this tick (block column ``i``)."""
         m, d = self._pin_model, self._data
         t = obs.time
-        q, v = _configuration(obs)
+        q, v = state_from_observation(obs)
         pin.computeCentroidalMomentum(m, d, q, v)  # forward kinematics (q, v), com, vcom, h_G
         cx, cy, cz = d.com[0].tolist()
         vx, vy, _ = d.vcom[0].tolist()

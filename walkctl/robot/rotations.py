@@ -56,3 +56,10 @@ def rotation_vector_from_quat(quat_xyzw: np.ndarray) -> np.ndarray:
     scale = 2.0 * math.atan2(s, q[3]) / s
     x, y, z, _ = _components(q)
     return np.array([x * scale, y * scale, z * scale])
+
+
+def yaw_from_quat_xyzw(quat_xyzw) -> float:
+    """The heading [rad] of a unit quaternion (x, y, z, w): the yaw of its Z-Y-X Euler angles,
+    the direction of the rotated x axis projected on the ground."""
+    x, y, z, w = quat_xyzw
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
