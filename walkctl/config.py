@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import typing
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Sequence
@@ -21,6 +22,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from walkctl import WalkctlError, resources
 from walkctl.control import params as control_params
+
+MAX_YAW_RATE = 1.0  # [rad/s] commanded heading rates beyond this are refused
 
 
 class ConfigError(WalkctlError):
@@ -217,8 +220,21 @@ class MpcConfig(_schema_of(control_params.MpcParams)):
 WbcConfig = _schema_of(control_params.WbcParams)
 
 
+class CommandConfig(_Frozen):
+    """One entry of ``controller.commands``: from ``at`` [s] on, track this ``v_ref`` [m/s,
+    heading frame] and ``yaw_rate`` [rad/s, + left]; an omitted field keeps its value."""
+
+    at: float = Field(ge=0.0, description="time the command takes effect [s]")
+    v_ref: tuple[float, float] | None = None
+    yaw_rate: float | None = Field(default=None, ge=-MAX_YAW_RATE, le=MAX_YAW_RATE)
+
+
 class ControllerConfig(_Frozen):
     v_ref: tuple[float, float] = (0.0, 0.0)
+    yaw_rate: float = Field(
+        default=0.0, ge=-MAX_YAW_RATE, le=MAX_YAW_RATE, description="heading rate [rad/s], + turns left"
+    )
+    commands: list[CommandConfig] = Field(default_factory=list, description="(v_ref, yaw_rate) over time")
     step_period: float = Field(default=0.5, gt=0.0, le=2.0, description="T, single support [s]")
     horizon: int = Field(default=5, ge=1, le=20, description="N future steps")
     foot_separation: float = Field(default=0.25, gt=0.0, le=0.6, description="d in Eq. 11 [m]")
@@ -230,10 +246,30 @@ class ControllerConfig(_Frozen):
     mpc: MpcConfig = MpcConfig()
     wbc: WbcConfig = WbcConfig()
 
+    @model_validator(mode="after")
+    def _commands_in_order(self) -> ControllerConfig:
+        times = [c.at for c in self.commands]
+        for i in range(1, len(times)):
+            if times[i] <= times[i - 1]:
+                raise ValueError(
+                    f"commands.{i}.at: the commands' times must increase (given {times[i]} after {times[i - 1]})"
+                )
+        turns = self.yaw_rate != 0.0 or any(c.yaw_rate not in (None, 0.0) for c in self.commands)
+        if self.position_feedback and turns:
+            raise ValueError("position_feedback regulates x(t) = x0 + v_ref t on a straight line: not with a turn")
+        if self.mode == "stand" and (self.commands or self.yaw_rate != 0.0):
+            raise ValueError("yaw_rate and commands steer the walk: controller.mode stand does not walk")
+        return self
+
     def to_params(self) -> control_params.ControllerParams:
         """The plain frozen parameters the controllers are built from (``control/`` does not
         see this schema)."""
-        return _to_params(control_params.ControllerParams, self)
+        params = _to_params(control_params.ControllerParams, self)
+        commands = tuple(
+            control_params.Command(c.at, None if c.v_ref is None else tuple(c.v_ref), c.yaw_rate)
+            for c in self.commands
+        )
+        return dataclasses.replace(params, commands=commands)
 
 
 class PushConfig(_Frozen):
@@ -305,6 +341,11 @@ class Experiment(_Frozen):
                 raise ValueError(f"perturbations.pushes.{i}.link: no link {push.link!r}; links are {sorted(links)}")
             if push.at_step is not None and self.controller.mode != "walk":
                 raise ValueError(f"perturbations.pushes.{i}.at_step: there are no steps in controller.mode stand")
+        for i, command in enumerate(self.controller.commands):
+            if command.at >= self.duration:
+                raise ValueError(
+                    f"controller.commands.{i}.at: {command.at} s is not within the duration ({self.duration} s)"
+                )
         return self
 
     @property
@@ -333,9 +374,11 @@ def format_validation_error(err: ValidationError, source: str) -> str:
         elif e["type"] == "missing":
             msg = "required field is missing"
         given = "" if e["type"] == "missing" else f" (given: {_describe(e.get('input'))})"
-        if ": no such link" in msg or "no link" in msg:
+        named = re.match(r"expected ((?:controller|perturbations|commands)\.[\w.]+): ", msg)
+        if ": no such link" in msg or "no link" in msg or named:
+            # a validator that names the field it rejects: report it at that field
             path, _, msg = msg.removeprefix("expected ").partition(": ")
-            path = ".".join([*loc, path]) if loc and not path.startswith("perturbations") else path
+            path = ".".join([*loc, path]) if loc and not path.startswith(("perturbations", "controller")) else path
             given = ""
         lines.append(f"{source}: {path}: {msg}{given}")
     return "\n".join(lines)

@@ -32,6 +32,8 @@ class Controller(Protocol):
 class Metrics(Protocol):
     """What the loop hands a metrics collector (``walkctl.metrics.MetricsCollector``)."""
 
+    heading_command: float  # [rad] set by the loop on a turning walk: the yaw error's reference
+
     def update(self, obs: Observation, applied_torques: np.ndarray, contacts: Any) -> None: ...
     def summary(self) -> dict[str, Any]: ...
 
@@ -39,7 +41,7 @@ class Metrics(Protocol):
 class Recorder(Protocol):
     def log(self, sample: Any) -> None: ...
     def event(self, time: float, text: str, level: str = "INFO") -> None: ...
-    def touchdown(self, time: float, position_in_world: np.ndarray, side: str) -> None: ...
+    def touchdown(self, time: float, position_in_world: np.ndarray, side: str, yaw: float = 0.0) -> None: ...
     def close(self) -> None: ...
 
 
@@ -289,6 +291,7 @@ class ClosedLoop:
         compute, clock = self.controller.compute, time.perf_counter
         effort_limit, ratio_buffer = self.effort_limit, self._torque_ratio
         metrics = self.metrics.update if self.metrics is not None else None
+        collector = self.metrics
         foot_contacts = world.foot_contacts if metrics is not None else None
         first = self._k
         k = first - 1
@@ -309,6 +312,8 @@ class ClosedLoop:
                 wbc.add(out.wbc_ms)
                 if out.qp_failed:
                     summary.qp_failures += 1
+                if out.heading_command is not None and collector is not None:
+                    collector.heading_command = out.heading_command
                 np.abs(out.torques, out=ratio_buffer)
                 ratio_buffer /= effort_limit
                 ratio = float(ratio_buffer.max())
@@ -317,7 +322,7 @@ class ClosedLoop:
                 if out.touchdown is not None:
                     summary.steps_taken += 1
                     if recorder is not None:
-                        recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0])
+                        recorder.touchdown(obs_true.time, out.touchdown[1], out.touchdown[0], out.touchdown[2])
                 if schedule is not None:
                     for text in schedule.begin(world, obs_true, out.step_phase):
                         if recorder is not None:

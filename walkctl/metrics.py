@@ -136,6 +136,11 @@ def _max(values: Sequence[float]) -> float | None:
     return float(np.max(values)) if len(values) else None
 
 
+def _wrap(angle: float) -> float:
+    """``angle`` [rad] wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
 def _round(value: float | None, digits: int = 5) -> float | None:
     if value is None or not math.isfinite(value):
         return None
@@ -223,7 +228,8 @@ class MetricsCollector:
     ``model``: the controller's RobotModel (the collector uses its own Pinocchio data).
     ``joint_names``: the order of the observation's joints and of the applied torques.
     ``series``: keep the decimated time series too (for :func:`write_indicators`).
-    Commanded heading: 0 (walkctl's experiments walk along +x).
+    Commanded heading: ``heading_command`` [rad], which the loop sets from the controller on a
+    turning walk; 0 otherwise (walkctl's experiments start facing +x).
     """
 
     def __init__(
@@ -292,6 +298,14 @@ class MetricsCollector:
         self._support_key: tuple = ()
         self._polygon: SupportPolygon | None = None
         self._time = self._first_time = 0.0
+        #: [rad] the commanded heading the yaw error is measured against (the loop sets it)
+        self.heading_command = 0.0
+        # the measured heading, unwrapped, and the CoM's path in the heading frame, per state
+        # tick: (time, yaw, forward, lateral) for the last half's means
+        self._yaw_unwrapped: float | None = None
+        self._heading_com: tuple[float, float] | None = None
+        self._heading_path = [0.0, 0.0]
+        self._heading_track: list[tuple[float, float, float, float]] = []
 
     # -- per tick ----------------------------------------------------------------------------
 
@@ -411,8 +425,21 @@ class MetricsCollector:
         # angular momentum about the CoM, normalised by m z0^2 omega0 = m z0 sqrt(g z0)
         momentum = math.sqrt(lx * lx + ly * ly + lz * lz) / self._momentum_scale
         roll, pitch, yaw, tilt = _roll_pitch_yaw(obs.quaternion_base_in_world_xyzw.tolist())
-        # yaw: against the commanded heading, 0
-        self._block[:7, i] = (cp_margin, cop_margin, momentum, abs(roll), abs(pitch), abs(yaw), tilt)
+        yaw_error = _wrap(yaw - self.heading_command)
+        self._block[:7, i] = (cp_margin, cop_margin, momentum, abs(roll), abs(pitch), abs(yaw_error), tilt)
+        # heading: unwrapped yaw, and the CoM's displacement in the heading frame (mid-interval yaw)
+        if self._yaw_unwrapped is None:
+            self._yaw_unwrapped = yaw
+        else:
+            previous = self._yaw_unwrapped
+            self._yaw_unwrapped = previous + _wrap(yaw - previous)
+            mid = (previous + self._yaw_unwrapped) / 2
+            dx, dy = cx - self._heading_com[0], cy - self._heading_com[1]
+            cm, sm = math.cos(mid), math.sin(mid)
+            self._heading_path[0] += cm * dx + sm * dy
+            self._heading_path[1] += -sm * dx + cm * dy
+        self._heading_com = (cx, cy)
+        self._heading_track.append((t, self._yaw_unwrapped, *self._heading_path))
 
         # touchdowns (a foot in contact without a stance), slip (the stance sole's horizontal
         # displacement since its touchdown)
@@ -530,6 +557,20 @@ class MetricsCollector:
         cp_steps = [c for c in self._cp_per_step if math.isfinite(c)]
         return {"length": lengths, "width": widths, "duration": durations, "cp_margin_min": cp_steps}
 
+    def _heading_means(self) -> dict[str, float | None]:
+        """Over the run's last half: the mean heading rate [rad/s] and the CoM's mean velocity in
+        the heading frame [m/s] (forward, lateral): a turning walk's speeds."""
+        track = self._heading_track
+        keys = ("mean_yaw_rate_rad_s", "mean_forward_velocity_m_s", "mean_lateral_velocity_m_s")
+        if len(track) < 2:
+            return dict.fromkeys(keys)
+        end = track[-1]
+        half = next(row for row in track if row[0] >= end[0] / 2)
+        span = end[0] - half[0]
+        if span <= 0.0:
+            return dict.fromkeys(keys)
+        return {key: _round((end[j] - half[j]) / span, 4) for j, key in enumerate(keys, start=1)}
+
     def summary(self) -> dict[str, Any]:
         """The scalar indicators (names carry their units; None where undefined)."""
         self._fold()
@@ -574,6 +615,7 @@ class MetricsCollector:
             "pitch_max_deg": r(_deg(stat("pitch", "max")), 3),
             "yaw_error_max_deg": r(_deg(stat("yaw", "max")), 3),
             "yaw_error_rms_deg": r(_deg(stat("yaw", "rms")), 3),
+            **self._heading_means(),
             "touchdown_foot_speed_mean_m_s": r(_mean(speeds)),
             "touchdown_foot_speed_max_m_s": r(_max(speeds)),
             "impact_peak_mean_bw": r(_mean(impacts), 4),

@@ -283,6 +283,9 @@ class Sampler:
             mpc_ms=out.mpc_ms,
             wbc_ms=out.wbc_ms,
             planned_footsteps_in_world=out.planned_footsteps_in_world,
+            planned_footstep_yaws=out.planned_footstep_yaws,
+            yaw_rate_command=out.yaw_rate_command,
+            yaw_rate_measured=float(obs.angular_velocity_base_in_world[2]),
             swing_arc_in_world=self._arc,
             push=pushes[0] if pushes else None,
         )

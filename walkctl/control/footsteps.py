@@ -220,3 +220,156 @@ class FootstepMPC:
             z = np.zeros(2 * n)
             z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
         return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved)
+
+
+def _rotate(yaw: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Rotate planar vectors ``xy`` (K, 2) by the angles ``yaw`` (K,) [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.column_stack([c * xy[:, 0] - s * xy[:, 1], s * xy[:, 0] + c * xy[:, 1]])
+
+
+class TurningFootstepMPC(FootstepMPC):
+    """The footstep MPC of a walk that turns (``controller.yaw_rate``, ``controller.commands``).
+
+    Heading first, then positions (Herdt et al. 2010): the footsteps' yaws are fixed before the
+    QP from the commanded heading psi and rate omega, theta_i = psi + omega (t_r + (i - 1) T)
+    (the heading when P[i] lands), which keeps the QP in the positions only. In the rotated
+    frames:
+
+    - each step's average velocity targets R(phi_i) v_ref, phi_i the heading in the middle of
+      the step on P[i]; v_ref is in the heading frame;
+    - P_des[i] = m_0 + T sum_{j<i} R(phi_j) v_ref + R(theta_i) [0, +-d/2]: the feet straddle a
+      path that starts at the stance foot's pair centre m_0 (turning in place: the feet turn
+      about the point between them);
+    - the periodic gait's touchdown velocity (``boundary_velocity``) is rotated with the heading;
+    - reach: each step within ``limits`` in the frame of the previous foot (its yaw: the stance
+      sole's measured one, then the planned theta_i), so these rows couple x and y and change
+      every tick (OSQP's matrix update on a fixed pattern); the lateral gap is widened by
+      half the foot's length times |sin(theta_i - theta_{i-1})|, which keeps the turned foot's
+      inner corner clear of the other foot.
+
+    With omega = 0 and psi = 0 it plans the straight walk of ``FootstepMPC`` (up to rounding).
+    """
+
+    def __init__(self, *args, foot_length: float = 0.26, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        N, n, m = self.N, self._n_axis, self._rows_axis
+        self.foot_length = foot_length
+        C = self._C.toarray()
+        mask = C != 0.0
+        along = 2 + 2 * N + np.arange(N)  # the x block's reach rows: along the previous foot
+        lateral = m + along  # the y block's: across it
+        self._along_rows, self._lateral_rows = along, lateral
+        for i in range(N):
+            for row in (along[i], lateral[i]):
+                mask[row, self._p[i]] = mask[row, n + self._p[i]] = True
+                if i > 0:
+                    mask[row, self._p[i - 1]] = mask[row, n + self._p[i - 1]] = True
+        from walkctl.control.qp import _Pattern  # the whole-body QP's fixed-pattern helper
+
+        self._pattern = _Pattern(mask)
+        self._dense = C
+        self._ax = np.zeros(len(self._pattern.rows))
+        self._C = self._pattern.matrix(self._pattern.values(C, self._ax.copy()))
+        self._mid_offsets = (np.arange(N + 1) - 0.5) * self.T  # phi_j: j = 0..N
+        self._touchdown_offsets = np.arange(N + 1) * self.T  # theta_i, i = 1..N+1: + t_r
+
+    def plan_turning(
+        self,
+        com_position: np.ndarray,
+        com_velocity: np.ndarray,
+        stance: np.ndarray,
+        stance_yaw: float,
+        remaining: float,
+        stance_is_left: bool,
+        v_ref_heading: np.ndarray,
+        heading: float,
+        yaw_rate: float,
+        fixed_next: np.ndarray | None = None,
+    ) -> tuple[FootstepPlan, np.ndarray]:
+        """As ``FootstepMPC.plan``, with ``v_ref_heading`` in the heading frame, the commanded
+        ``heading`` [rad] now and ``yaw_rate`` [rad/s] (clipped to ``limits.max_turn`` per
+        step), and the stance sole's measured yaw. Returns the plan and the footsteps' yaws
+        theta_1..theta_N [rad]."""
+        N, n, m, T, w, lim = self.N, self._n_axis, self._rows_axis, self.T, self.weights, self.limits
+        omega = float(np.clip(yaw_rate, -lim.max_turn / T, lim.max_turn / T))
+        remaining = max(remaining, 0.0)
+        theta = heading + omega * (remaining + self._touchdown_offsets)  # theta_1..theta_{N+1}
+        phi = heading + omega * (remaining + self._mid_offsets)  # phi_0..phi_N
+        v = np.asarray(v_ref_heading, float)[:2]
+        v_steps = _rotate(phi, np.broadcast_to(v, (N + 1, 2)))  # (N + 1, 2) world
+        A0, B0 = transition(remaining, self.z0)
+        stance_xy = np.asarray(stance, float)[:2]
+        s1 = A0 @ np.array([com_position[:2], com_velocity[:2]]) + B0[:, None] * stance_xy
+        k = -1.0 if stance_is_left else 1.0
+        side0 = -k  # +1: the stance is the left foot, at +d/2 in its frame
+        sides = side0 * np.where(self._i % 2 == 0, 1.0, -1.0)  # of P[1..N]
+        c0, s0 = np.cos(stance_yaw), np.sin(stance_yaw)
+        centre = stance_xy - side0 * (self.d / 2) * np.array([-s0, c0])
+        path = centre + T * np.cumsum(v_steps[:N], axis=0)  # m_1..m_N
+        p_des = path + _rotate(theta[:N], np.column_stack([np.zeros(N), sides * self.d / 2]))
+        q, lower, upper = self._q, self._lower, self._upper
+        q_axes = q.reshape(2, n)
+        q_axes[:] = -2 * w.velocity * (self._V.T @ v_steps[1:]).T
+        q_axes[:, self._cd[N]] += -2 * w.end_velocity * v_steps[N]
+        q_axes[:, :N] += self._placement_gain * p_des.T
+        if self._boundary_on:
+            local = np.empty((N, 2))
+            local[:] = self._boundary_per_velocity * v
+            local[:, 1] += self._boundary_lateral[k]
+            boundary = _rotate(theta[1:], local)  # at the touchdown after the step on P[i]
+            q_axes[:, self._cd[1:]] += self._boundary_gain * boundary.T
+        lower.reshape(2, m)[:, :2] = s1.T
+        upper.reshape(2, m)[:, :2] = s1.T
+        # reach rows in the previous foot's frame: yaw of P[i-1] (P[0]: the measured stance)
+        previous = np.concatenate([[stance_yaw], theta[: N - 1]])
+        c, s = np.cos(previous), np.sin(previous)
+        dense = self._dense
+        along, lateral = self._along_rows, self._lateral_rows
+        for i in range(N):
+            a_row, l_row = along[i], lateral[i]
+            dense[a_row, self._p[i]], dense[a_row, n + self._p[i]] = c[i], s[i]
+            dense[l_row, self._p[i]], dense[l_row, n + self._p[i]] = -s[i], c[i]
+            if i > 0:
+                dense[a_row, self._p[i - 1]], dense[a_row, n + self._p[i - 1]] = -c[i], -s[i]
+                dense[l_row, self._p[i - 1]], dense[l_row, n + self._p[i - 1]] = s[i], -c[i]
+        turn = np.abs(np.sin(theta[:N] - previous))
+        widen = (self.foot_length / 2) * turn
+        y_lo, y_hi = self._lateral_bounds[k]
+        step_left = k * self._alternate > 0  # P[i] lands left of P[i-1]
+        lower[along], upper[along] = -lim.backward, lim.forward
+        lower[lateral] = np.where(step_left, y_lo + widen, y_lo)
+        upper[lateral] = np.where(step_left, y_hi, y_hi - widen)
+        # P[0] is known: its terms move into the first step's bounds
+        offset_along = c[0] * stance_xy[0] + s[0] * stance_xy[1]
+        offset_lateral = -s[0] * stance_xy[0] + c[0] * stance_xy[1]
+        lower[along[0]] += offset_along
+        upper[along[0]] += offset_along
+        lower[lateral[0]] += offset_lateral
+        upper[lateral[0]] += offset_lateral
+        if fixed_next is not None:  # pin P[1]: both rotated coordinates
+            fx, fy = float(fixed_next[0]), float(fixed_next[1])
+            lower[along[0]] = upper[along[0]] = c[0] * fx + s[0] * fy
+            lower[lateral[0]] = upper[lateral[0]] = -s[0] * fx + c[0] * fy
+        self._pattern.values(dense, self._ax)
+        if self._solver is None:
+            self._solver = make_problem(
+                self.solver, self._H, q, self._pattern.matrix(self._ax), lower, upper, self.settings
+            )
+        else:
+            self._solver.update(q=q, l=lower, u=upper, Ax=self._ax)
+            if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
+                self._solver.warm_start(x=self._shifted(self._last))
+        self._last_side = stance_is_left
+        status, _, _, x = self._solver.solve()
+        solved = status in SOLVED
+        usable = x is not None and (solved or status is QPStatus.MAX_ITER_REACHED) and np.isfinite(x).all()
+        if usable:
+            z = x
+            self._last = z
+        elif self._last is not None:
+            z = self._last
+        else:
+            z = np.zeros(2 * n)
+            z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
+        return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved), theta[:N].copy()

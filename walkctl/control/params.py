@@ -61,6 +61,9 @@ class WalkGains:
     swing_orientation: PDGains = param(_pd(400.0), "", "swing-foot orientation PD")
     swing_height: float = param(0.07, "m", "apex clearance of the swing arc", ge=0.0, le=0.3)
     v_ref_rate: float = param(0.25, "m/s^2", "ramp of the commanded velocity from rest", gt=0.0, le=10.0)
+    yaw_rate_rate: float = param(
+        0.5, "rad/s^2", "ramp of the commanded yaw rate (and of v_ref between commands)", gt=0.0, le=10.0
+    )
     freeze_before_touchdown: float = param(
         0.1, "s", "P[1] stops moving this long before touchdown (P[2..N] still re-planned)", ge=0.0, le=1.0
     )
@@ -153,6 +156,9 @@ class FootstepLimits:
     backward: float = param(0.30, "m", "largest step backward", ge=0.0, le=2.0)
     min_width: float = param(0.15, "m", "smallest lateral gap between the feet (never crossing)", ge=0.0, le=1.0)
     max_width: float = param(0.50, "m", "largest lateral gap between the feet", gt=0.0, le=2.0)
+    max_turn: float = param(
+        0.3, "rad", "turning: largest yaw change from one footstep to the next", gt=0.0, le=1.0
+    )
 
 
 @dataclass(frozen=True)
@@ -250,11 +256,23 @@ class FilterConfig:
 
 
 @dataclass(frozen=True)
+class Command:
+    """One entry of ``controller.commands``: from time ``at`` [s] on, the walk tracks these;
+    a field left None keeps the value it had."""
+
+    at: float
+    v_ref: tuple[float, float] | None = None  # [m/s] average velocity, heading frame
+    yaw_rate: float | None = None  # [rad/s], + turns left
+
+
+@dataclass(frozen=True)
 class ControllerParams:
     """Everything a controller is built from (the experiment's ``controller`` section)."""
 
     mode: Literal["walk", "stand"] = "walk"
-    v_ref: tuple[float, float] = (0.0, 0.0)  # [m/s] average velocity, world x and y
+    v_ref: tuple[float, float] = (0.0, 0.0)  # [m/s] average velocity, heading frame (x forward, y left)
+    yaw_rate: float = 0.0  # [rad/s] commanded heading rate, + turns left
+    commands: tuple[Command, ...] = ()  # a schedule of (v_ref, yaw_rate) changes
     step_period: float = 0.5  # T [s]
     horizon: int = 5  # N footsteps
     foot_separation: float = 0.25  # d [m]

@@ -32,9 +32,13 @@ def orientation_pd(
     rotation: np.ndarray,
     angular_velocity: np.ndarray,
     target: np.ndarray,
+    target_angular_velocity: np.ndarray | None = None,
 ) -> np.ndarray:
-    """omega-dot (world frame) from the rotation error log(R* R^T) and the angular velocity."""
+    """omega-dot (world frame) from the rotation error log(R* R^T) and the angular velocity
+    (against ``target_angular_velocity``, world, if given)."""
     error = pin.log3(target @ rotation.T)
+    if target_angular_velocity is not None:
+        return gains.kp * error - gains.kd * (angular_velocity - target_angular_velocity)
     return gains.kp * error - gains.kd * angular_velocity
 
 

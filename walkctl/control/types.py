@@ -30,9 +30,13 @@ class ControlOutput:
     qp_failed: bool = False
     v_ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
     planned_footsteps_in_world: np.ndarray | None = None
+    planned_footstep_yaws: np.ndarray | None = None  # (N,) [rad] turning walks: the plan's headings
     swing_arc: object | None = None  # a SwingArc (points computed only when recorded)
-    touchdown: tuple[str, np.ndarray] | None = None  # (side, sole position) when a foot lands this tick
+    # (side, sole position [m], sole yaw [rad]) when a foot lands this tick
+    touchdown: tuple[str, np.ndarray, float] | None = None
     step_phase: StepPhase | None = None  # walking: the single-support phase this tick is in
+    heading_command: float | None = None  # [rad] turning walks: the commanded heading (world yaw)
+    yaw_rate_command: float = 0.0  # [rad/s] the commanded heading rate
 
 
 class Controller(Protocol):

@@ -50,6 +50,8 @@ SIDE_COLORS = {"left": (60, 120, 230, 255), "right": (230, 80, 60, 255)}
 _SIDE_INDEX = {side: i for i, side in enumerate(SIDE_COLORS)}
 _SIDE_COLOR_TABLE = np.array(list(SIDE_COLORS.values()), dtype=np.uint8)
 PLAN_COLOR = (80, 200, 120, 140)
+#: The commanded heading rate and the pelvis's measured one [rad/s] (about world z).
+HEADING_RATE_PATHS = ("plots/heading_rate/command", "plots/heading_rate/measured")
 #: The metrics' margins [m] (``margins=True``): capture point and CoP to the support polygon's edge.
 MARGIN_PATHS = ("plots/margins/capture_point", "plots/margins/cop")
 EVENT_LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")
@@ -60,7 +62,7 @@ class Recorder(Protocol):
 
     def log_terrain(self, vertices: np.ndarray, triangles: np.ndarray) -> None: ...
     def log(self, sample: TickSample) -> None: ...
-    def touchdown(self, time: float, position_in_world: np.ndarray, side: str) -> None: ...
+    def touchdown(self, time: float, position_in_world: np.ndarray, side: str, yaw: float = 0.0) -> None: ...
     def event(self, time: float, text: str, level: str = "INFO") -> None: ...
     def close(self) -> None: ...
 
@@ -74,7 +76,7 @@ class NullRecorder:
     def log(self, sample: TickSample) -> None:
         """Do nothing."""
 
-    def touchdown(self, time: float, position_in_world: np.ndarray, side: str) -> None:
+    def touchdown(self, time: float, position_in_world: np.ndarray, side: str, yaw: float = 0.0) -> None:
         """Do nothing."""
 
     def event(self, time: float, text: str, level: str = "INFO") -> None:
@@ -190,6 +192,7 @@ class RerunRecorder:
             *(f"plots/torque/{joint}" for joint in leg_joint_names),
             "plots/timing/mpc",
             "plots/timing/wbc",
+            *HEADING_RATE_PATHS,
             *(MARGIN_PATHS if margins else ()),
         ]
         self._margins = margins
@@ -220,12 +223,13 @@ class RerunRecorder:
         self._last_trail_time_s: float | None = None
         self._last_pose_time_s: float | None = None
 
-        self._planned = _RaggedRows(flush_every, 3, 8)  # ankle ground projections [m]
+        self._planned = _RaggedRows(flush_every, 4, 8)  # sole centres [m] and yaws [rad]
         self._swing = _RaggedRows(flush_every, 3, 32)  # arc points [m]
         self._push = _RaggedRows(flush_every, 6, 1)  # arrow origin [m], arrow vector [m]
         self._trail = _RaggedRows(max_pose_rows // TRAIL_EVERY_POSES + 2, 3, trail_capacity)  # CoM [m]
-        # Every touchdown row holds all kept soles: centre [m] and side index, as float32 (x, y, z, side).
-        self._touchdowns = _RaggedRows(8, 4, MAX_TOUCHDOWNS)
+        # Every touchdown row holds all kept soles: centre [m], side index and yaw [rad], as float32
+        # (x, y, z, side, yaw).
+        self._touchdowns = _RaggedRows(8, 5, MAX_TOUCHDOWNS)
         self._ragged = {
             "world/footsteps/planned": (self._planned, _planned_footstep_columns),
             "world/swing": (self._swing, _strip_columns),
@@ -237,7 +241,7 @@ class RerunRecorder:
         self._event_texts: list[str] = []
         self._event_levels: list[str] = []
 
-        self._touchdown_soles = np.zeros((MAX_TOUCHDOWNS, 4), dtype=np.float32)  # the kept ones, oldest first
+        self._touchdown_soles = np.zeros((MAX_TOUCHDOWNS, 5), dtype=np.float32)  # the kept ones, oldest first
         self._n_touchdowns = 0
 
         self._log_static(link_shapes)
@@ -272,9 +276,11 @@ class RerunRecorder:
         n = 4 + self._n_leg_joints
         column[n] = sample.mpc_ms
         column[n + 1] = sample.wbc_ms
+        column[n + 2] = sample.yaw_rate_command
+        column[n + 3] = sample.yaw_rate_measured
         if self._margins:
-            column[n + 2] = sample.cp_margin
-            column[n + 3] = sample.cop_margin
+            column[n + 4] = sample.cp_margin
+            column[n + 5] = sample.cop_margin
         self._n_buffered += 1
 
         on_pose_tick = self._tick % self._pose_every == 0
@@ -293,7 +299,11 @@ class RerunRecorder:
                 self._append_trail(sample.time)
             self._n_pose_ticks += 1
             self._last_pose_time_s = sample.time
-        self._planned.update(sample.time, sample.planned_footsteps_in_world, on_pose_tick)
+        planned = sample.planned_footsteps_in_world
+        if planned is not None:
+            yaws = sample.planned_footstep_yaws
+            planned = np.column_stack([planned, np.zeros(len(planned)) if yaws is None else yaws])
+        self._planned.update(sample.time, planned, on_pose_tick)
         self._swing.update(sample.time, sample.swing_arc_in_world, on_pose_tick)
         push = None
         if sample.push is not None:
@@ -305,8 +315,9 @@ class RerunRecorder:
         if self._n_buffered == self._flush_every:
             self._flush()
 
-    def touchdown(self, time: float, position_in_world: np.ndarray, side: str) -> None:
-        """A foot landed: ``position_in_world`` is the ankle's ground projection [m], side "left"/"right"."""
+    def touchdown(self, time: float, position_in_world: np.ndarray, side: str, yaw: float = 0.0) -> None:
+        """A foot landed: ``position_in_world`` is its sole centre [m], side "left"/"right", ``yaw``
+        its heading [rad]."""
         self._check_open("touchdown")
         if side not in SIDE_COLORS:
             raise ValueError(f"touchdown side must be one of {sorted(SIDE_COLORS)}, got {side!r}")
@@ -316,6 +327,7 @@ class RerunRecorder:
         k = self._n_touchdowns
         self._touchdown_soles[k, :3] = np.asarray(position_in_world) + SOLE_BOX_CENTER_FROM_POINT_M
         self._touchdown_soles[k, 3] = _SIDE_INDEX[side]
+        self._touchdown_soles[k, 4] = yaw
         self._n_touchdowns += 1
         self._touchdowns.append(time, self._touchdown_soles[: k + 1])  # copied into the row store
         x, y, _ = np.asarray(position_in_world, dtype=float)
@@ -435,9 +447,17 @@ class RerunRecorder:
         )
 
 
+def _yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
+    """(K, 4) xyzw quaternions of rotations about z by ``yaw`` [rad]."""
+    half = 0.5 * np.asarray(yaw, dtype=np.float64)
+    zeros = np.zeros_like(half)
+    return np.column_stack([zeros, zeros, np.sin(half), np.cos(half)]).astype(np.float32)
+
+
 def _planned_footstep_columns(soles_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
-    centers = soles_in_world + SOLE_BOX_CENTER_FROM_POINT_M.astype(np.float32)
-    return rr.Boxes3D.columns(centers=centers).partition(lengths)
+    """Each row: the plan's sole boxes, turned to their planned yaws (column 3)."""
+    centers = soles_in_world[:, :3] + SOLE_BOX_CENTER_FROM_POINT_M.astype(np.float32)
+    return rr.Boxes3D.columns(centers=centers, quaternions=_yaw_quaternions(soles_in_world[:, 3])).partition(lengths)
 
 
 def _strip_columns(points_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
@@ -450,7 +470,8 @@ def _strip_columns(points_in_world: np.ndarray, lengths: np.ndarray) -> rr.Compo
 def _touchdown_columns(soles: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
     """Each row: every kept sole box, coloured by side."""
     colors = _SIDE_COLOR_TABLE[soles[:, 3].astype(np.intp)]
-    return rr.Boxes3D.columns(centers=soles[:, :3], colors=colors).partition(lengths)
+    quaternions = _yaw_quaternions(soles[:, 4])
+    return rr.Boxes3D.columns(centers=soles[:, :3], colors=colors, quaternions=quaternions).partition(lengths)
 
 
 def _push_arrow_columns(origin_and_vector: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
@@ -521,6 +542,7 @@ def _series_name(path: str) -> str:
         "torque": f"{component} [N m]",
         "timing": f"{component} [ms]",
         "margins": f"{component.replace('_', ' ')} margin [m]",
+        "heading_rate": f"heading rate, {component} [rad/s]",
     }[quantity]
 
 
@@ -531,6 +553,8 @@ def _series_color(path: str) -> tuple[int, int, int, int] | None:
         "plots/v_ref/x": (250, 160, 150, 255),
         "plots/com_velocity/y": (40, 110, 220, 255),
         "plots/v_ref/y": (150, 190, 250, 255),
+        "plots/heading_rate/measured": (60, 170, 90, 255),
+        "plots/heading_rate/command": (160, 220, 170, 255),
     }.get(path)
 
 
@@ -546,8 +570,8 @@ def _vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 def _default_blueprint(tracked_link: str) -> rrb.Blueprint:
-    """The 3D world beside a column of plots: CoM velocity vs v_ref, leg torques, timing, the
-    metrics' margins (empty without metrics), events."""
+    """The 3D world beside a column of plots: CoM velocity vs v_ref, leg torques, heading rate
+    (commanded and measured), timing, the metrics' margins (empty without metrics), events."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(
@@ -568,10 +592,11 @@ def _default_blueprint(tracked_link: str) -> rrb.Blueprint:
                     contents=["$origin/com_velocity/**", "$origin/v_ref/**"],
                 ),
                 rrb.TimeSeriesView(name="leg torques [N m]", origin="/plots/torque"),
+                rrb.TimeSeriesView(name="heading rate: command vs measured [rad/s]", origin="/plots/heading_rate"),
                 rrb.TimeSeriesView(name="MPC / WBC time [ms]", origin="/plots/timing"),
                 rrb.TimeSeriesView(name="capture point / CoP margin [m] (+ inside)", origin="/plots/margins"),
                 rrb.TextLogView(name="events", origin="/events"),
-                row_shares=[3, 3, 2, 2, 2],
+                row_shares=[3, 3, 2, 2, 2, 2],
             ),
             column_shares=[3, 2],
         ),

@@ -33,7 +33,10 @@ class TickSample:
     mpc_ms: float  # time spent in the MPC this tick [ms] (0 when not run)
     wbc_ms: float  # time spent in the whole-body QP this tick [ms]
     planned_footsteps_in_world: np.ndarray | None = None  # (N, 3) P[1..N]
+    planned_footstep_yaws: np.ndarray | None = None  # (N,) [rad] their headings (None: 0, a straight walk)
     swing_arc_in_world: np.ndarray | None = None  # (K, 3) the current swing-foot arc
     push: tuple[np.ndarray, np.ndarray] | None = None  # (application point [m], force [N]) while a push acts
+    yaw_rate_command: float = 0.0  # [rad/s] the commanded heading rate
+    yaw_rate_measured: float = 0.0  # [rad/s] the pelvis's angular velocity about world z
     cp_margin: float = float("nan")  # [m] capture point to the support polygon's edge, + inside (metrics)
     cop_margin: float = float("nan")  # [m] CoP to the support polygon's edge, + inside (metrics)

@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from walkctl.constants import GRAVITY
-from walkctl.control.footsteps import FootstepMPC
+from walkctl.control.commands import CommandSchedule
+from walkctl.control.footsteps import FootstepMPC, TurningFootstepMPC
 from walkctl.control.gait import Gait, Mode, other
 from walkctl.control.lipm import acceleration as lipm_acceleration
 from walkctl.control.params import ControllerParams
@@ -30,7 +31,7 @@ from walkctl.control.types import ControlOutput, StepPhase
 from walkctl.control.walking.ground import Footprint, GroundEstimator, plane_heights
 from walkctl.control.walking.swing import SwingFootControl, landing_rotation
 from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
-from walkctl.robot.model import SIDES, RobotModel, RobotState, state_from_observation
+from walkctl.robot.model import FOOT_LENGTH, SIDES, RobotModel, RobotState, state_from_observation
 from walkctl.robot.state import Observation
 
 
@@ -59,7 +60,24 @@ class WalkController:
         self.gains = params.gains.walk
         timing = params.gains.gait
         self.gait = Gait(params.step_period, timing.settle, timing.shift, timing.first_stance)
-        self.mpc = FootstepMPC(
+        # the command: constant (the paper: v_ref from the start, in the world frame, the old
+        # arithmetic kept bit for bit), or a schedule, which may turn (v_ref in the heading frame)
+        self.schedule = (
+            CommandSchedule(
+                params.v_ref,
+                params.yaw_rate,
+                params.commands,
+                self.gait.walk_start,
+                self.gains.v_ref_rate,
+                self.gains.yaw_rate_rate,
+            )
+            if params.commands or params.yaw_rate != 0.0
+            else None
+        )
+        self.turning = self.schedule is not None and self.schedule.turns
+        mpc_type = TurningFootstepMPC if self.turning else FootstepMPC
+        extra = {"foot_length": FOOT_LENGTH} if self.turning else {}
+        self.mpc = mpc_type(
             params.horizon,
             params.step_period,
             params.com_height,
@@ -68,6 +86,7 @@ class WalkController:
             params.mpc.weights,
             params.mpc.qp,
             params.mpc.solver,
+            **extra,
         )
         self.speed = SpeedRegulator(
             np.array(params.v_ref), params.gains.speed, position_feedback=params.position_feedback
@@ -80,7 +99,12 @@ class WalkController:
         self._heading = np.eye(3)
         self._plan = None
         self._ground_z = 0.0
-        self._v_command = np.zeros(2)
+        self._v_command = np.zeros(2)  # [m/s] the velocity the MPC tracks, world frame
+        # turning: the commanded heading [rad] (world yaw; integrated from the start's heading)
+        # and rate [rad/s]; the footsteps' planned yaws
+        self._heading_yaw = 0.0
+        self._yaw_rate = 0.0
+        self._footstep_yaws: np.ndarray | None = None
 
     # --- helpers ------------------------------------------------------------------------------
 
@@ -88,6 +112,14 @@ class WalkController:
         return state.transform_sole_to_world[side].translation.copy()
 
     def _upright_torso(self, state: RobotState) -> np.ndarray:
+        if self.turning:  # along the commanded heading, turning with it
+            return orientation_pd(
+                self.gains.torso,
+                state.rotation_base_to_world,
+                state.angular_velocity_base_in_world,
+                _yaw_matrix(self._heading_yaw),
+                np.array([0.0, 0.0, self._yaw_rate]),
+            )
         return orientation_pd(
             self.gains.torso, state.rotation_base_to_world, state.angular_velocity_base_in_world, self._heading
         )
@@ -121,6 +153,7 @@ class WalkController:
             self._stand_com = (soles[0][:2] + soles[1][:2]) / 2
             self._ground_z = float((soles[0][2] + soles[1][2]) / 2)
             self._heading = yaw_rotation(state.rotation_base_to_world)
+            self._heading_yaw = float(np.arctan2(self._heading[1, 0], self._heading[0, 0]))
         target = self._stand_com
         if mode is Mode.SHIFT:  # to the LIPM apex over the first stance foot
             s = min(time_in_mode / self.gait.shift, 1.0)
@@ -153,9 +186,12 @@ class WalkController:
         touchdown = None
         if self._step is not None:  # the swing foot lands now: a touchdown
             landed = other(self._step.stance)
-            touchdown = (landed, self._sole(state, landed))
+            rotation = state.transform_sole_to_world[landed].rotation
+            touchdown = (landed, self._sole(state, landed), float(np.arctan2(rotation[1, 0], rotation[0, 0])))
             elapsed = now - self._step.start_time
             measured = (state.position_com_in_world[:2] - self._step.com_at_start) / max(elapsed, 1e-6)
+            if self.turning:  # the regulator works in the heading frame (mid-step heading)
+                measured = _rotate_xy(-(self._heading_yaw - self._yaw_rate * elapsed / 2), measured)
             self.speed.update(now, state.position_com_in_world[:2], measured, self.params.step_period)
         else:
             self.speed.reset(now, state.position_com_in_world[:2])
@@ -167,23 +203,45 @@ class WalkController:
         the plan with heights, (N, 3) in world, and the MPC's time [ms]."""
         g = self.gains
         t_mpc = time.perf_counter()
-        ramp = min(
-            1.0,
-            g.v_ref_rate * (now - self.gait.walk_start) / max(float(np.max(np.abs(self.params.v_ref))), 1e-6),
-        )
-        self._v_command = self.speed.command * ramp
         # near touchdown the swing foot cannot follow a moving target: pin P[1] and keep
         # re-planning the steps after it
         frozen = step.arc.target_in_world[:2] if remaining < g.freeze_before_touchdown else None
-        plan = self.mpc.plan(
-            state.position_com_in_world[:2],
-            state.velocity_com_in_world[:2],
-            step.stance_sole_in_world[:2],
-            remaining,
-            step.stance == "left",
-            self._v_command,
-            fixed_next=frozen,
-        )
+        if self.schedule is None:  # the paper's constant command, ramped from rest
+            ramp = min(
+                1.0,
+                g.v_ref_rate * (now - self.gait.walk_start) / max(float(np.max(np.abs(self.params.v_ref))), 1e-6),
+            )
+            self._v_command = self.speed.command * ramp
+        else:  # the schedule ramps its own changes; the regulator offsets what it gives
+            self.speed.v_ref = self.schedule.at(now)[0]
+        if not self.turning:
+            if self.schedule is not None:
+                self._v_command = self.speed.command
+            plan = self.mpc.plan(
+                state.position_com_in_world[:2],
+                state.velocity_com_in_world[:2],
+                step.stance_sole_in_world[:2],
+                remaining,
+                step.stance == "left",
+                self._v_command,
+                fixed_next=frozen,
+            )
+        else:
+            command = self.speed.command  # heading frame
+            self._v_command = _rotate_xy(self._heading_yaw, command)
+            stance_rotation = state.transform_sole_to_world[step.stance].rotation
+            plan, self._footstep_yaws = self.mpc.plan_turning(
+                state.position_com_in_world[:2],
+                state.velocity_com_in_world[:2],
+                step.stance_sole_in_world[:2],
+                float(np.arctan2(stance_rotation[1, 0], stance_rotation[0, 0])),
+                remaining,
+                step.stance == "left",
+                command,
+                self._heading_yaw,
+                self._yaw_rate,
+                fixed_next=frozen,
+            )
         mpc_ms = (time.perf_counter() - t_mpc) * 1e3
         self._plan = plan
         heights = plane_heights(*self.ground.stance_plane(state, step.stance), plan.footsteps)
@@ -217,7 +275,9 @@ class WalkController:
             time_in_step,
             reference,
             step.rotation_swing_at_liftoff,
-            landing_rotation(self._heading, normal),
+            landing_rotation(
+                _yaw_matrix(float(self._footstep_yaws[0])) if self.turning else self._heading, normal
+            ),
         )
         return WbcRequest({step.stance: True, swing: False}, com, self._upright_torso(state), {swing: swing_acc})
 
@@ -230,6 +290,9 @@ class WalkController:
         q, v = state_from_observation(obs)
         state = self.model.update(q, v)
         phase = self.gait.phase(now)
+        if self.turning and phase.mode is Mode.WALK:  # the commanded heading turns at the scheduled rate
+            self._yaw_rate = self.schedule.at(now)[1]
+            self._heading_yaw += self._yaw_rate * self.dt
         touchdown = None
         mpc_ms = 0.0
         planned = None
@@ -260,4 +323,19 @@ class WalkController:
             swing_arc=self._step.arc if self._step is not None else None,
             touchdown=touchdown,
             step_phase=step_phase,
+            planned_footstep_yaws=self._footstep_yaws if self.turning and planned is not None else None,
+            heading_command=self._heading_yaw if self.turning else None,
+            yaw_rate_command=self._yaw_rate,
         )
+
+
+def _yaw_matrix(yaw: float) -> np.ndarray:
+    """The rotation about world z by ``yaw`` [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rotate_xy(yaw: float, xy: np.ndarray) -> np.ndarray:
+    """A planar vector rotated by ``yaw`` [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([c * xy[0] - s * xy[1], s * xy[0] + c * xy[1]])
