@@ -184,6 +184,47 @@ def test_collector_on_synthetic_ticks(model: RobotModel, tmp_path: Path) -> None
     assert yaml.safe_load((tmp_path / "cost_of_transport.yaml").read_text()) == {"type": "scalar", "value": None}
 
 
+def test_heading_metrics_of_a_rigid_turn(model: RobotModel) -> None:
+    """The robot, joints still, turning as a rigid body at omega about a point r to its left:
+    the mean yaw rate is omega; the CoM's velocity in the heading frame is omega x (CoM - centre)
+    (forward omega (r - o_y), lateral omega o_x, o the CoM in the pelvis frame); the yaw error
+    against the commanded heading omega t is 0, against the default heading 0 it grows."""
+    dt, n, omega, radius = 0.001, 4000, 0.4, 1.5
+    standing = _standing_observation(model, 0.0)
+    q0, v0 = state_from_observation(standing)
+    pin.centerOfMass(model.model, model.data, q0, v0)
+    offset = model.data.com[0] - standing.position_base_in_world  # pelvis frame = world at yaw 0
+    empty = {link: FootContact(np.zeros(3), np.zeros((0, 3)), np.zeros(0)) for link in FOOT_LINKS}
+    tau = np.zeros(len(model.joint_names))
+    collectors = {
+        "commanded": MetricsCollector(model, dt, model.joint_names),
+        "zero": MetricsCollector(model, dt, model.joint_names),
+    }
+    for k in range(n):
+        t = (k + 1) * dt
+        yaw = omega * t
+        c, s = math.cos(yaw), math.sin(yaw)
+        base = standing.position_base_in_world + np.array([radius * s, radius * (1 - c), 0.0])
+        obs = Observation(
+            t,
+            standing.joint_positions,
+            np.zeros(len(model.joint_names)),
+            base,
+            np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]),
+            np.array([omega * radius * c, omega * radius * s, 0.0]),
+            np.array([0.0, 0.0, omega]),
+        )
+        collectors["commanded"].heading_command = yaw
+        for collector in collectors.values():
+            collector.update(obs, tau, empty)
+    commanded, zero = (collectors[k].summary() for k in ("commanded", "zero"))
+    assert commanded["mean_yaw_rate_rad_s"] == pytest.approx(omega, abs=1e-4)
+    assert commanded["mean_forward_velocity_m_s"] == pytest.approx(omega * (radius - offset[1]), abs=1e-3)
+    assert commanded["mean_lateral_velocity_m_s"] == pytest.approx(omega * offset[0], abs=1e-3)
+    assert commanded["yaw_error_max_deg"] == pytest.approx(0.0, abs=1e-6)
+    assert zero["yaw_error_max_deg"] == pytest.approx(math.degrees(omega * n * dt), abs=0.5)
+
+
 def test_yaml_files_format(tmp_path: Path) -> None:
     docs = {
         "a_scalar": {"type": "scalar", "value": 0.25},

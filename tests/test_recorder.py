@@ -192,6 +192,8 @@ def test_contract_entities_present(recording: tuple[Path, list[str], dict[str, i
         "/plots/v_ref/y",
         "/plots/timing/mpc",
         "/plots/timing/wbc",
+        "/plots/heading_rate/command",
+        "/plots/heading_rate/measured",
         *(f"/plots/torque/{joint}" for joint in LEG_JOINTS),
         *(f"/world/robot/{link}" for link in link_names),
     }

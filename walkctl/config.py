@@ -266,8 +266,7 @@ class ControllerConfig(_Frozen):
         see this schema)."""
         params = _to_params(control_params.ControllerParams, self)
         commands = tuple(
-            control_params.Command(c.at, None if c.v_ref is None else tuple(c.v_ref), c.yaw_rate)
-            for c in self.commands
+            control_params.Command(c.at, None if c.v_ref is None else tuple(c.v_ref), c.yaw_rate) for c in self.commands
         )
         return dataclasses.replace(params, commands=commands)
 

@@ -275,9 +275,7 @@ class WalkController:
             time_in_step,
             reference,
             step.rotation_swing_at_liftoff,
-            landing_rotation(
-                _yaw_matrix(float(self._footstep_yaws[0])) if self.turning else self._heading, normal
-            ),
+            landing_rotation(_yaw_matrix(float(self._footstep_yaws[0])) if self.turning else self._heading, normal),
         )
         return WbcRequest({step.stance: True, swing: False}, com, self._upright_torso(state), {swing: swing_acc})
 
