@@ -17,6 +17,12 @@ ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
 
 
+def walkctl_joint_names() -> list[str]:
+    from walkctl.robot.model import RobotModel, urdf_path
+
+    return list(RobotModel(urdf_path()).joint_names)
+
+
 def test_run_stand_writes_the_summary_and_the_recording(tmp_path: Path) -> None:
     rrd, summary = tmp_path / "stand.rrd", tmp_path / "stand.json"
     result = subprocess.run(
@@ -63,6 +69,7 @@ def test_run_stand_writes_the_summary_and_the_recording(tmp_path: Path) -> None:
     assert data["fell"] is False and data["sim_time"] == pytest.approx(2.0)
     assert set(data["tick_ms"]) == {"mean", "p50", "p99"} and data["qp_failures"] == 0
     assert 0 < data["max_torque_ratio"] <= 1.0
+    assert data["max_torque_joint"] in walkctl_joint_names()  # where the largest ratio was reached
     rows: dict[str, int] = {}
     for chunk in RrdReader(str(rrd)).stream():
         if not chunk.is_static:

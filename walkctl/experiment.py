@@ -179,6 +179,7 @@ class Summary:
     mean_velocity: list[float] = field(default_factory=lambda: [0.0, 0.0])
     steps_taken: int = 0
     max_torque_ratio: float = 0.0
+    max_torque_joint: str | None = None  # the joint where max_torque_ratio was reached
     tick_ms: dict[str, float] = field(default_factory=dict)
     mpc_ms: dict[str, float] = field(default_factory=dict)
     wbc_ms: dict[str, float] = field(default_factory=dict)
@@ -242,6 +243,7 @@ class ClosedLoop:
         self._summary = Summary(experiment=exp.name, engine=exp.world.engine)
         self._tick, self._mpc, self._wbc = TimingStats(), TimingStats(), TimingStats()
         self._max_ratio = 0.0
+        self._max_joint = -1  # index of the joint that reached it (model order)
         self._start_xy = world.observe().position_base_in_world[:2].copy()
         self._half_tick = self.n_ticks // 2
         self._half_xy, self._half_time = self._start_xy.copy(), 0.0
@@ -319,6 +321,7 @@ class ClosedLoop:
                 ratio = float(ratio_buffer.max())
                 if ratio > max_ratio:
                     max_ratio = ratio
+                    self._max_joint = int(ratio_buffer.argmax())
                 if out.touchdown is not None:
                     summary.steps_taken += 1
                     if recorder is not None:
@@ -363,6 +366,7 @@ class ClosedLoop:
             mean_v = (end_xy - self._half_xy) / (obs_true.time - self._half_time)
             summary.mean_velocity = [round(float(x), 4) for x in mean_v]
         summary.max_torque_ratio = round(self._max_ratio, 4)
+        summary.max_torque_joint = self.model.joint_names[self._max_joint] if self._max_joint >= 0 else None
         summary.tick_ms = self._tick.summary()
         summary.mpc_ms, summary.wbc_ms = self._mpc.summary(False), self._wbc.summary(False)
         summary.pushes = [dict(entry) for entry in self._push_schedule.applied]
