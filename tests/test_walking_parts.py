@@ -137,6 +137,25 @@ def test_mpc_pins_the_next_step_when_asked() -> None:
     np.testing.assert_allclose(plan.footsteps[0], pinned, atol=1e-4)
 
 
+def test_mpc_that_fails_after_a_touchdown_plans_the_last_plan_one_step_on() -> None:
+    """A solve that fails right after the stance switched falls back to the last plan shifted
+    by one step (its P[2] becomes P[1]), never to a P[1] on the new stance foot (at 0.6 m/s
+    OSQP's false infeasibility did that for a whole step and the swing foot stepped onto the
+    stance foot)."""
+    from walkctl.control.qp import QPResult, QPStatus
+
+    mpc = FootstepMPC(5, 0.5, 1.05, 0.25)
+    before = mpc.plan(
+        np.array([0.0, 0.0]), np.array([0.3, -0.1]), np.array([0.0, 0.1]), 0.01, True, np.array([0.3, 0.0])
+    )
+    mpc._solver.solve = lambda: QPResult(QPStatus.PRIMAL_INFEASIBLE, "primal infeasible", 400, None)
+    new_stance = before.footsteps[0]
+    after = mpc.plan(np.array([0.003, 0.0]), np.array([0.3, 0.1]), new_stance, 0.5, False, np.array([0.3, 0.0]))
+    assert not after.solved
+    np.testing.assert_allclose(after.footsteps[:-1], before.footsteps[1:])
+    assert np.linalg.norm(after.footsteps[0] - new_stance) > 0.1
+
+
 def test_swing_arc_starts_and_ends_at_rest_at_the_right_places() -> None:
     start, target = np.array([0.0, -0.1, 0.0]), np.array([0.3, -0.12, -0.005])
     arc = SwingArc(start.copy(), target.copy(), 0.5, 0.07)

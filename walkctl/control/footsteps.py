@@ -204,7 +204,10 @@ class FootstepMPC:
         else:
             self._solver.update(q=q, l=lower, u=upper)
             if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
-                self._solver.warm_start(x=self._shifted(self._last))  # the plan moved one step on
+                # the plan moved one step on: the last plan, shifted, is the warm start and, should
+                # this step's solves fail, the plan (unshifted, its P[1] is the new stance foot)
+                self._last = self._shifted(self._last)
+                self._solver.warm_start(x=self._last)
         self._last_side = stance_is_left
         # reset the x reach rows for the next tick (they were offset by the stance in place)
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
@@ -359,7 +362,8 @@ class TurningFootstepMPC(FootstepMPC):
         else:
             self._solver.update(q=q, l=lower, u=upper, Ax=self._ax)
             if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
-                self._solver.warm_start(x=self._shifted(self._last))
+                self._last = self._shifted(self._last)  # as in ``plan``
+                self._solver.warm_start(x=self._last)
         self._last_side = stance_is_left
         status, _, _, x = self._solver.solve()
         solved = status in SOLVED
