@@ -168,3 +168,18 @@ def test_turns_in_place_at_the_commanded_rate() -> None:
     assert abs(metrics["mean_forward_velocity_m_s"]) < 0.05
     assert np.hypot(*summary["distance"]) < 0.15
     assert metrics["yaw_error_max_deg"] < 15.0
+
+
+def test_turning_mpc_plans_the_same_steps_with_daqp() -> None:
+    """The per-tick matrix update reaches DAQP as it reaches OSQP (three ticks, moving heading)."""
+    settings = type(MpcParams().qp)(eps_abs=1e-9, eps_rel=1e-9, max_iter=20000)
+    plans = []
+    for solver in ("osqp", "daqp"):
+        mpc = TurningFootstepMPC(5, T, Z0, D, settings=settings, solver=solver, foot_length=FOOT_LENGTH)
+        com, vel, stance = _state(0.1)
+        for k in range(3):
+            plan, _ = mpc.plan_turning(
+                com, vel, stance, 0.1, 0.3 - 0.01 * k, True, np.array([0.3, 0.1]), 0.2 + 0.005 * k, 0.3
+            )
+        plans.append(plan.footsteps)
+    np.testing.assert_allclose(plans[1], plans[0], atol=1e-7)
