@@ -106,6 +106,37 @@ def test_fallback_on_solver_failure_is_the_last_good_torque_decayed(model: Robot
     np.testing.assert_allclose(failed.torques, relaxed.torques * wbc.params.fallback_decay)
 
 
+def test_free_range_resolve_keeps_the_stance_foot_exact(model: RobotModel) -> None:
+    """With ``free_range_resolve`` a failed exact QP is re-solved with its joint-range rows
+    dropped before the relaxed form: the stance foot's Eq. 3 still holds as an equality."""
+    state = _state(model, 3)
+    request = _request("left", np.random.default_rng(1))
+    wbc = WholeBodyController(model, friction=1.0, params=replace(TIGHT, free_range_resolve=True))
+    wbc.solve(_state(model, 2), _request("double", np.random.default_rng(0)))  # sets up the workspaces
+    wbc.workspace.problem.update_settings(max_iter=1)
+    result = wbc.solve(state, request)
+    assert not result.solved  # counted as a QP failure
+    acc = state.jacobian_sole_local["left"] @ result.joint_accelerations + state.bias_sole_local["left"]
+    assert np.max(np.abs(acc)) < 1e-6
+    assert WholeBodyController(model, friction=1.0).free_range_workspace is None  # off by default
+
+
+def test_cop_margin_keeps_the_cop_inside_the_sole_edges(model: RobotModel) -> None:
+    margin = 0.02
+    cone = contact_wrench_matrix(1.0, margin)
+    np.testing.assert_array_equal(cone[:5], contact_wrench_matrix(1.0)[:5])  # friction rows unchanged
+    assert np.any(cone @ np.array([0, 0, 100.0, 0, (FOOT_LENGTH / 2 - margin) * 100 + 0.1, 0]) < 0)
+    assert np.all(cone @ np.array([0, 0, 100.0, 0, (FOOT_LENGTH / 2 - margin) * 100 - 0.1, 0]) >= 0)
+    state = _state(model, 5)
+    wbc = WholeBodyController(model, friction=1.0, params=replace(TIGHT, cop_margin=margin))
+    result = wbc.solve(
+        state,
+        WbcRequest({"left": True, "right": False}, np.array([0.0, 3.0, 0.0]), np.zeros(3), {"right": np.zeros(6)}),
+    )
+    fx, fy, fz, tx, ty, tz = result.wrench_sole_local["left"]
+    assert abs(tx / fz) <= FOOT_WIDTH / 2 - margin + 1e-6 and abs(ty / fz) <= FOOT_LENGTH / 2 - margin + 1e-6
+
+
 def test_relaxed_resolve_obeys_the_floating_base_dynamics(model: RobotModel) -> None:
     """When the exact QP is infeasible the relaxed one still returns physics-consistent
     torques: the unactuated rows of Eq. 2 hold, wrenches stay in their cones."""

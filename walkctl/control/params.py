@@ -51,7 +51,7 @@ class StandGains:
 class WalkGains:
     """``mode: walk``: task gains, the swing, the ground tracking and the early touchdown."""
 
-    com_height: PDGains = param(_pd(30.0), "", "CoM height PD in single support")
+    com_height: PDGains = param(_pd(60.0), "", "CoM height PD in single support")
     com_double_support: PDGains = param(_pd(60.0), "", "CoM position PD while standing and shifting the weight")
     torso: PDGains = param(_pd(20.0), "", "torso orientation PD (upright, along the heading)")
     swing_position: PDGains = param(_pd(900.0), "", "swing-foot position PD at touchdown")
@@ -235,8 +235,14 @@ class WbcParams:
     max_normal_force_factor: float = param(
         4.0, "", "each foot's normal force <= this x the robot's weight m g", gt=0.0, le=100.0
     )
+    cop_margin: float = param(
+        0.0, "m", "each stance foot's CoP kept this far inside the sole's edges (0: the sole itself)", ge=0.0, le=0.05
+    )
     force_distribution_min_distance: float = param(
         1e-9, "m", "CoM-to-feet distances summing below this: half the weight each", gt=0.0, le=1.0
+    )
+    free_range_resolve: bool = param(
+        False, "", "when the exact QP fails, re-solve it with the joint-range rows dropped before the relaxed re-solve"
     )
     fallback_decay: float = param(0.95, "", "last good torques x this per consecutive failed tick", ge=0.0, le=1.0)
 

@@ -19,6 +19,7 @@ from walkctl.control.wbc.problem import WbcProblem
 from walkctl.control.wbc.request import WbcRequest, WbcResult
 from walkctl.control.wbc.terms.base import Constraint, Objective
 from walkctl.control.wbc.terms.com import regulate_com_acceleration
+from walkctl.control.wbc.terms.joint_position_limits import JointPositionLimits
 from walkctl.robot.model import SIDES, RobotModel, RobotState
 
 __all__ = [
@@ -43,6 +44,13 @@ class WholeBodyController:
         self._failures_in_a_row = 0
         self.workspace: QPWorkspace | None = None
         self.relaxed_workspace: QPWorkspace | None = None
+        self.free_range_workspace: QPWorkspace | None = None
+        # the joint-range rows, freed in the free-range re-solve
+        (self._range_rows,) = (
+            rows
+            for term, rows in zip(self.problem.constraints, self.problem.constraint_rows, strict=True)
+            if isinstance(term, JointPositionLimits)
+        )
         self.assembly: Assembly | None = None
         self._actuated_rows = np.arange(6, model.nv)
         self._neg_effort_limit = -model.effort_limit
@@ -59,6 +67,8 @@ class WholeBodyController:
         p_mask, a_mask = self.problem.pattern(state)
         self.workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
         self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
+        if self.params.free_range_resolve:
+            self.free_range_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
         self.assembly = Assembly(self.problem, state, *self.workspace.pattern)
         self.assembly.check(state)
 
@@ -70,7 +80,14 @@ class WholeBodyController:
         x = self.workspace.solve_values(assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper)
         status, iterations = self.workspace.last_status, self.workspace.last_iterations
         solved = x is not None
-        if x is None:  # first fallback: the same physics with the contacts as a heavy task
+        if x is None and self.free_range_workspace is not None:
+            # first fallback (opt-in): the exact contacts, the joint-range rows dropped
+            assembly.lower[self._range_rows] = -np.inf
+            assembly.upper[self._range_rows] = np.inf
+            x = self.free_range_workspace.solve_values(
+                assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper
+            )
+        if x is None:  # next fallback: the same physics with the contacts as a heavy task
             assembly.fill(state, request, relaxed=True)
             x = self.relaxed_workspace.solve_values(
                 assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper

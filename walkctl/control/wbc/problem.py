@@ -87,7 +87,7 @@ class WbcProblem:
         self.constraints: list[ConstraintTerm] = [
             FloatingBaseDynamics(layout),
             *[ContactAcceleration(layout, side) for side in SIDES],
-            *[ContactWrench(layout, side, friction, max_normal_force) for side in SIDES],
+            *[ContactWrench(layout, side, friction, max_normal_force, params.cop_margin) for side in SIDES],
             JointTorqueLimits(model, layout),
             JointPositionLimits(
                 model,

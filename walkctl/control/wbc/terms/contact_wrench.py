@@ -16,12 +16,16 @@ from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH, RobotState
 INF = np.inf
 
 
-def contact_wrench_matrix(friction: float) -> np.ndarray:
+def contact_wrench_matrix(friction: float, cop_margin: float = 0.0) -> np.ndarray:
     """The 11 rows  C lambda >= 0 (and f_z bounds in row 0) on a sole-frame wrench
     [fx, fy, fz, tx, ty, tz]: f_z; friction pyramid |fx|, |fy| <= mu' fz with mu' = mu/sqrt(2)
-    (inscribed in the cone); CoP |tx| <= (W/2) fz, |ty| <= (L/2) fz; |tz| <= mu' (W/2) fz."""
+    (inscribed in the cone); CoP |tx| <= (W/2 - m) fz, |ty| <= (L/2 - m) fz; |tz| <= mu' (W/2) fz,
+    m = ``cop_margin`` (the CoP kept that far inside the sole's edges; 0: the sole itself)."""
     mu = friction / math.sqrt(2.0)
-    half_l, half_w = FOOT_LENGTH / 2, FOOT_WIDTH / 2
+    half_l, half_w = FOOT_LENGTH / 2 - cop_margin, FOOT_WIDTH / 2 - cop_margin
+    if half_w <= 0.0:
+        raise ValueError(f"CoP margin {cop_margin} m leaves no sole")
+    half_w_yaw = FOOT_WIDTH / 2
     return np.array(
         [
             [0, 0, 1, 0, 0, 0],
@@ -33,17 +37,19 @@ def contact_wrench_matrix(friction: float) -> np.ndarray:
             [0, 0, half_w, 1, 0, 0],
             [0, 0, half_l, 0, -1, 0],
             [0, 0, half_l, 0, 1, 0],
-            [0, 0, mu * half_w, 0, 0, -1],
-            [0, 0, mu * half_w, 0, 0, 1],
+            [0, 0, mu * half_w_yaw, 0, 0, -1],
+            [0, 0, mu * half_w_yaw, 0, 0, 1],
         ],
         dtype=float,
     )
 
 
 class ContactWrench:
-    def __init__(self, layout: Layout, side: str, friction: float, max_normal_force: float) -> None:
+    def __init__(
+        self, layout: Layout, side: str, friction: float, max_normal_force: float, cop_margin: float = 0.0
+    ) -> None:
         self.layout, self.side = layout, side
-        self.cone = contact_wrench_matrix(friction)
+        self.cone = contact_wrench_matrix(friction, cop_margin)
         self.n_rows = self.cone.shape[0]
         self.max_normal_force = max_normal_force  # [N]
 
