@@ -211,6 +211,12 @@ class FootstepMPC:
         self._last_side = stance_is_left
         # reset the x reach rows for the next tick (they were offset by the stance in place)
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
+        return self._solve(p_des)
+
+    def _solve(self, p_des: np.ndarray) -> FootstepPlan:
+        """Solve the set-up QP; keep its answer as the last plan. If it gives none, the last plan
+        (shifted at a touchdown, before the solve), else the footsteps at ``p_des``."""
+        n = self._n_axis
         status, _, _, x = self._solver.solve()
         solved = status in SOLVED
         usable = x is not None and (solved or status is QPStatus.MAX_ITER_REACHED) and np.isfinite(x).all()
@@ -365,15 +371,4 @@ class TurningFootstepMPC(FootstepMPC):
                 self._last = self._shifted(self._last)  # as in ``plan``
                 self._solver.warm_start(x=self._last)
         self._last_side = stance_is_left
-        status, _, _, x = self._solver.solve()
-        solved = status in SOLVED
-        usable = x is not None and (solved or status is QPStatus.MAX_ITER_REACHED) and np.isfinite(x).all()
-        if usable:
-            z = x
-            self._last = z
-        elif self._last is not None:
-            z = self._last
-        else:
-            z = np.zeros(2 * n)
-            z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
-        return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved), theta[:N].copy()
+        return self._solve(p_des), theta[:N].copy()
