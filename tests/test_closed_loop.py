@@ -151,16 +151,14 @@ def test_walks_up_a_constant_slope_with_the_feet_flat_on_it() -> None:
     """The swing foot lands on the ground's plane (its own last footprint's), not level: 0.06 rad
     (3.4 deg) up.
     With the feet held level (the code before ground-following) the robot fell on 0.02 rad.
-    Run with the internal-wrench term (docs/wbc.md): this tests the landing geometry, and with
-    the default OSQP settings the outcome of this run depends on the machine's floating-point
-    kernels (on the machine of 2026-12-16 it walked, CI too; on 2026-12-17's AMD EPYC, without
-    AVX-512, it fell at 3.85 s after 319 QP failures, OSQP out of iterations; with the term:
-    20 failures, 3.32 m, walked; docs/results.md)."""
+    This run sits near an edge that the CoM height gain and the QP's conditioning move (on
+    2026-12-17's AMD EPYC: with the CoM height kp 30 it fell at 3.85 s, OSQP out of iterations,
+    and walked with the internal-wrench term 1e-4; with today's kp 60 it walks with the defaults,
+    31 QP failures, 3.32 m, and falls with the term; with kp 45 it falls; docs/results.md)."""
     summary = _run(
         "walk",
         "controller.v_ref=[0.3,0]",
         "world.terrain={kind: slope, start: 0.3, increment: 0.06, every: 100.0, max: 0.06}",
-        "controller.wbc.weights.internal_wrench=1e-4",
         duration=12.0,
     )
     assert not summary["fell"], summary["fall_reason"]
