@@ -14,6 +14,7 @@ imports this module; it sees what the loop hands it, nothing else.
 from __future__ import annotations
 
 import math
+from array import array
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -301,11 +302,12 @@ class MetricsCollector:
         #: [rad] the commanded heading the yaw error is measured against (the loop sets it)
         self.heading_command = 0.0
         # the measured heading, unwrapped, and the CoM's path in the heading frame, per state
-        # tick: (time, yaw, forward, lateral) for the last half's means
+        # tick: (time, yaw, forward, lateral) for the last half's means, packed as doubles (32 B
+        # a state tick: 3.8 MB for 600 s, where a list of tuples takes ~5x that)
         self._yaw_unwrapped: float | None = None
         self._heading_com: tuple[float, float] | None = None
         self._heading_path = [0.0, 0.0]
-        self._heading_track: list[tuple[float, float, float, float]] = []
+        self._heading_track = array("d")
 
     # -- per tick ----------------------------------------------------------------------------
 
@@ -439,7 +441,7 @@ class MetricsCollector:
             self._heading_path[0] += cm * dx + sm * dy
             self._heading_path[1] += -sm * dx + cm * dy
         self._heading_com = (cx, cy)
-        self._heading_track.append((t, self._yaw_unwrapped, *self._heading_path))
+        self._heading_track.extend((t, self._yaw_unwrapped, *self._heading_path))
 
         # touchdowns (a foot in contact without a stance), slip (the stance sole's horizontal
         # displacement since its touchdown)
@@ -560,12 +562,12 @@ class MetricsCollector:
     def _heading_means(self) -> dict[str, float | None]:
         """Over the run's last half: the mean heading rate [rad/s] and the CoM's mean velocity in
         the heading frame [m/s] (forward, lateral): a turning walk's speeds."""
-        track = self._heading_track
+        track = np.array(self._heading_track, dtype=float).reshape(-1, 4)  # a copy: the run goes on
         keys = ("mean_yaw_rate_rad_s", "mean_forward_velocity_m_s", "mean_lateral_velocity_m_s")
         if len(track) < 2:
             return dict.fromkeys(keys)
-        end = track[-1]
-        half = next(row for row in track if row[0] >= end[0] / 2)
+        end = track[-1].tolist()
+        half = track[int(np.searchsorted(track[:, 0], end[0] / 2, side="left"))].tolist()
         span = end[0] - half[0]
         if span <= 0.0:
             return dict.fromkeys(keys)

@@ -28,7 +28,8 @@ import scipy.sparse as sp
 
 from walkctl.control.lipm import time_constant, transition
 from walkctl.control.params import FootstepLimits, FootstepWeights, MpcParams, QPSettings, QPSolver
-from walkctl.control.qp import SOLVED, DAQPProblem, OSQPProblem, QPStatus, make_problem
+from walkctl.control.qp import SOLVED, DAQPProblem, OSQPProblem, QPStatus, _Pattern, make_problem
+from walkctl.robot.rotations import rotate_xy
 
 
 @dataclass
@@ -231,12 +232,6 @@ class FootstepMPC:
         return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved)
 
 
-def _rotate(yaw: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Rotate planar vectors ``xy`` (K, 2) by the angles ``yaw`` (K,) [rad]."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.column_stack([c * xy[:, 0] - s * xy[:, 1], s * xy[:, 0] + c * xy[:, 1]])
-
-
 class TurningFootstepMPC(FootstepMPC):
     """The footstep MPC of a walk that turns (``controller.yaw_rate``, ``controller.commands``).
 
@@ -274,8 +269,6 @@ class TurningFootstepMPC(FootstepMPC):
                 mask[row, self._p[i]] = mask[row, n + self._p[i]] = True
                 if i > 0:
                     mask[row, self._p[i - 1]] = mask[row, n + self._p[i - 1]] = True
-        from walkctl.control.qp import _Pattern  # the whole-body QP's fixed-pattern helper
-
         self._pattern = _Pattern(mask)
         self._dense = C
         self._ax = np.zeros(len(self._pattern.rows))
@@ -306,7 +299,7 @@ class TurningFootstepMPC(FootstepMPC):
         theta = heading + omega * (remaining + self._touchdown_offsets)  # theta_1..theta_{N+1}
         phi = heading + omega * (remaining + self._mid_offsets)  # phi_0..phi_N
         v = np.asarray(v_ref_heading, float)[:2]
-        v_steps = _rotate(phi, np.broadcast_to(v, (N + 1, 2)))  # (N + 1, 2) world
+        v_steps = rotate_xy(phi, np.broadcast_to(v, (N + 1, 2)))  # (N + 1, 2) world
         A0, B0 = transition(remaining, self.z0)
         stance_xy = np.asarray(stance, float)[:2]
         s1 = A0 @ np.array([com_position[:2], com_velocity[:2]]) + B0[:, None] * stance_xy
@@ -316,7 +309,7 @@ class TurningFootstepMPC(FootstepMPC):
         c0, s0 = np.cos(stance_yaw), np.sin(stance_yaw)
         centre = stance_xy - side0 * (self.d / 2) * np.array([-s0, c0])
         path = centre + T * np.cumsum(v_steps[:N], axis=0)  # m_1..m_N
-        p_des = path + _rotate(theta[:N], np.column_stack([np.zeros(N), sides * self.d / 2]))
+        p_des = path + rotate_xy(theta[:N], np.column_stack([np.zeros(N), sides * self.d / 2]))
         q, lower, upper = self._q, self._lower, self._upper
         q_axes = q.reshape(2, n)
         q_axes[:] = -2 * w.velocity * (self._V.T @ v_steps[1:]).T
@@ -326,7 +319,7 @@ class TurningFootstepMPC(FootstepMPC):
             local = np.empty((N, 2))
             local[:] = self._boundary_per_velocity * v
             local[:, 1] += self._boundary_lateral[k]
-            boundary = _rotate(theta[1:], local)  # at the touchdown after the step on P[i]
+            boundary = rotate_xy(theta[1:], local)  # at the touchdown after the step on P[i]
             q_axes[:, self._cd[1:]] += self._boundary_gain * boundary.T
         lower.reshape(2, m)[:, :2] = s1.T
         upper.reshape(2, m)[:, :2] = s1.T

@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from walkctl.control.params import PDGains, SpeedGains
+from walkctl.robot.rotations import yaw_matrix, yaw_of_rotation
 
 
 def position_pd(
@@ -44,9 +45,7 @@ def orientation_pd(
 
 def yaw_rotation(rotation: np.ndarray) -> np.ndarray:
     """The heading part of a rotation (rotation about world z only)."""
-    yaw = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return yaw_matrix(yaw_of_rotation(rotation))
 
 
 @dataclass

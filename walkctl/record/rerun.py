@@ -110,9 +110,13 @@ class _RaggedRows:
         self.n_points = 0
         self.was_present = False
 
+    def keeps(self, present: bool, on_pose_tick: bool) -> bool:
+        """Whether ``update`` with an item present or not, on this tick, adds a row."""
+        return (present and on_pose_tick) or present != self.was_present
+
     def update(self, time_s: float, points: np.ndarray | None, on_pose_tick: bool) -> None:
         present = points is not None
-        if (present and on_pose_tick) or present != self.was_present:
+        if self.keeps(present, on_pose_tick):
             self.append(time_s, points)
         self.was_present = present
 
@@ -300,7 +304,7 @@ class RerunRecorder:
             self._n_pose_ticks += 1
             self._last_pose_time_s = sample.time
         planned = sample.planned_footsteps_in_world
-        if planned is not None:
+        if planned is not None and self._planned.keeps(True, on_pose_tick):  # rows of (x, y, z, yaw)
             yaws = sample.planned_footstep_yaws
             planned = np.column_stack([planned, np.zeros(len(planned)) if yaws is None else yaws])
         self._planned.update(sample.time, planned, on_pose_tick)

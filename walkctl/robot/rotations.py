@@ -1,5 +1,6 @@
 """Quaternion helpers in PyBullet's (x, y, z, w) order, for code that must not import
-Pinocchio's or PyBullet's own (the sensor model, the controller's filter).
+Pinocchio's or PyBullet's own (the sensor model, the controller's filter), and the heading
+(yaw about world z) helpers the walking controller and the footstep MPC share.
 
 They run a few times per control tick on float64 3- and 4-vectors, where NumPy's per-call cost
 dominates: the element-wise arithmetic is done on Python floats (the same IEEE operations, so
@@ -63,3 +64,21 @@ def yaw_from_quat_xyzw(quat_xyzw) -> float:
     the direction of the rotated x axis projected on the ground."""
     x, y, z, w = quat_xyzw
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def yaw_of_rotation(rotation: np.ndarray) -> float:
+    """The heading [rad] of a rotation matrix: the direction of its x axis on the ground."""
+    return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
+
+def yaw_matrix(yaw: float) -> np.ndarray:
+    """The rotation about world z by ``yaw`` [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotate_xy(yaw, xy: np.ndarray) -> np.ndarray:
+    """Planar vectors rotated about z: ``xy`` (2,) by a scalar ``yaw`` [rad], or (K, 2) by (K,)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    x, y = xy[..., 0], xy[..., 1]
+    return np.stack([c * x - s * y, s * x + c * y], axis=-1)

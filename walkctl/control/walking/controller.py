@@ -32,6 +32,7 @@ from walkctl.control.walking.ground import Footprint, GroundEstimator, plane_hei
 from walkctl.control.walking.swing import SwingFootControl, landing_rotation
 from walkctl.control.wbc.controller import WbcRequest, WholeBodyController
 from walkctl.robot.model import FOOT_LENGTH, SIDES, RobotModel, RobotState, state_from_observation
+from walkctl.robot.rotations import rotate_xy, yaw_matrix, yaw_of_rotation
 from walkctl.robot.state import Observation
 
 
@@ -104,6 +105,7 @@ class WalkController:
         # and rate [rad/s]; the footsteps' planned yaws
         self._heading_yaw = 0.0
         self._yaw_rate = 0.0
+        self._scheduled_v_ref = np.zeros(2)  # [m/s] the schedule's v_ref this tick (heading frame)
         self._footstep_yaws: np.ndarray | None = None
 
     # --- helpers ------------------------------------------------------------------------------
@@ -117,7 +119,7 @@ class WalkController:
                 self.gains.torso,
                 state.rotation_base_to_world,
                 state.angular_velocity_base_in_world,
-                _yaw_matrix(self._heading_yaw),
+                yaw_matrix(self._heading_yaw),
                 np.array([0.0, 0.0, self._yaw_rate]),
             )
         return orientation_pd(
@@ -153,7 +155,7 @@ class WalkController:
             self._stand_com = (soles[0][:2] + soles[1][:2]) / 2
             self._ground_z = float((soles[0][2] + soles[1][2]) / 2)
             self._heading = yaw_rotation(state.rotation_base_to_world)
-            self._heading_yaw = float(np.arctan2(self._heading[1, 0], self._heading[0, 0]))
+            self._heading_yaw = yaw_of_rotation(self._heading)
         target = self._stand_com
         if mode is Mode.SHIFT:  # to the LIPM apex over the first stance foot
             s = min(time_in_mode / self.gait.shift, 1.0)
@@ -186,12 +188,12 @@ class WalkController:
         touchdown = None
         if self._step is not None:  # the swing foot lands now: a touchdown
             landed = other(self._step.stance)
-            rotation = state.transform_sole_to_world[landed].rotation
-            touchdown = (landed, self._sole(state, landed), float(np.arctan2(rotation[1, 0], rotation[0, 0])))
+            yaw = yaw_of_rotation(state.transform_sole_to_world[landed].rotation)
+            touchdown = (landed, self._sole(state, landed), yaw)
             elapsed = now - self._step.start_time
             measured = (state.position_com_in_world[:2] - self._step.com_at_start) / max(elapsed, 1e-6)
             if self.turning:  # the regulator works in the heading frame (mid-step heading)
-                measured = _rotate_xy(-(self._heading_yaw - self._yaw_rate * elapsed / 2), measured)
+                measured = rotate_xy(-(self._heading_yaw - self._yaw_rate * elapsed / 2), measured)
             self.speed.update(now, state.position_com_in_world[:2], measured, self.params.step_period)
         else:
             self.speed.reset(now, state.position_com_in_world[:2])
@@ -213,7 +215,7 @@ class WalkController:
             )
             self._v_command = self.speed.command * ramp
         else:  # the schedule ramps its own changes; the regulator offsets what it gives
-            self.speed.v_ref = self.schedule.at(now)[0]
+            self.speed.v_ref = self._scheduled_v_ref
         if not self.turning:
             if self.schedule is not None:
                 self._v_command = self.speed.command
@@ -228,13 +230,12 @@ class WalkController:
             )
         else:
             command = self.speed.command  # heading frame
-            self._v_command = _rotate_xy(self._heading_yaw, command)
-            stance_rotation = state.transform_sole_to_world[step.stance].rotation
+            self._v_command = rotate_xy(self._heading_yaw, command)
             plan, self._footstep_yaws = self.mpc.plan_turning(
                 state.position_com_in_world[:2],
                 state.velocity_com_in_world[:2],
                 step.stance_sole_in_world[:2],
-                float(np.arctan2(stance_rotation[1, 0], stance_rotation[0, 0])),
+                yaw_of_rotation(state.transform_sole_to_world[step.stance].rotation),
                 remaining,
                 step.stance == "left",
                 command,
@@ -275,7 +276,7 @@ class WalkController:
             time_in_step,
             reference,
             step.rotation_swing_at_liftoff,
-            landing_rotation(_yaw_matrix(float(self._footstep_yaws[0])) if self.turning else self._heading, normal),
+            landing_rotation(yaw_matrix(float(self._footstep_yaws[0])) if self.turning else self._heading, normal),
         )
         return WbcRequest({step.stance: True, swing: False}, com, self._upright_torso(state), {swing: swing_acc})
 
@@ -288,9 +289,11 @@ class WalkController:
         q, v = state_from_observation(obs)
         state = self.model.update(q, v)
         phase = self.gait.phase(now)
-        if self.turning and phase.mode is Mode.WALK:  # the commanded heading turns at the scheduled rate
-            self._yaw_rate = self.schedule.at(now)[1]
-            self._heading_yaw += self._yaw_rate * self.dt
+        if self.schedule is not None and phase.mode is Mode.WALK:  # this tick's command, once
+            self._scheduled_v_ref, rate = self.schedule.at(now)
+            if self.turning:  # the commanded heading turns at the scheduled rate
+                self._yaw_rate = rate
+                self._heading_yaw += rate * self.dt
         touchdown = None
         mpc_ms = 0.0
         planned = None
@@ -325,15 +328,3 @@ class WalkController:
             heading_command=self._heading_yaw if self.turning else None,
             yaw_rate_command=self._yaw_rate,
         )
-
-
-def _yaw_matrix(yaw: float) -> np.ndarray:
-    """The rotation about world z by ``yaw`` [rad]."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rotate_xy(yaw: float, xy: np.ndarray) -> np.ndarray:
-    """A planar vector rotated by ``yaw`` [rad]."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([c * xy[0] - s * xy[1], s * xy[0] + c * xy[1]])
