@@ -60,11 +60,11 @@ PARTS = [
     ("ground sample", "controller", "GroundEstimator.sample"),
     ("controller other", "controller", "WalkController.compute / FilteredController.compute own code"),
     ("wbc fill", "WBC", "Assembly.fill (exact form)"),
-    ("wbc fill relaxed", "WBC", "Assembly.fill(relaxed=True): only after a failed exact solve"),
+    ("wbc fill relaxed", "WBC", "the soft QP's Assembly.fill: only after a failed exact solve"),
     ("wbc qp update", "WBC", "exact QP: OSQPProblem.update (new Px, Ax, q, l, u; OSQP refactors its KKT matrix here)"),
     ("wbc qp solve", "WBC", "exact QP: OSQPProblem.solve (warm-started ADMM iterations)"),
     ("wbc qp other", "WBC", "exact QP: QPWorkspace.solve_values less update/solve (status, isfinite)"),
-    ("wbc qp relaxed", "WBC", "relaxed QP: QPWorkspace.solve_values (fallback)"),
+    ("wbc qp relaxed", "WBC", "soft QP: QPWorkspace.solve_values (after a failed exact solve)"),
     ("wbc torques", "WBC", "WholeBodyController.torques_from_solution (Eq. 2)"),
     ("wbc other", "WBC", "WholeBodyController.solve own code: clip, qdd, wrenches, WbcResult"),
     ("wbc set-up", "WBC", "WholeBodyController._set_up (first tick only: patterns, Assembly.check)"),
@@ -195,9 +195,8 @@ def instrument(session: Session, prof: Profiler) -> None:
 
     def set_up_then_patch(state):  # assembly and workspaces exist after the first tick's set-up
         set_up(state)
-        fill_exact = w("wbc fill", wbc.assembly.fill)
-        fill_relaxed = w("wbc fill relaxed", wbc.assembly.fill)
-        wbc.assembly.fill = lambda s, r, relaxed=False: (fill_relaxed if relaxed else fill_exact)(s, r, relaxed)
+        wbc.assembly.fill = w("wbc fill", wbc.assembly.fill)
+        wbc.soft_assembly.fill = w("wbc fill relaxed", wbc.soft_assembly.fill)
         exact = wbc.workspace
         solve_values = w("wbc qp other", exact.solve_values)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import osqp
 import pinocchio as pin
 import pytest
 
-from walkctl.control.qp import SOLVED, QPSettings, QPStatus
+from walkctl.control.qp import INFEASIBLE, SOLVED, QPSettings, QPStatus
 from walkctl.control.wbc.controller import WbcParams, WbcRequest, WholeBodyController
 from walkctl.control.wbc.terms.contact_wrench import contact_wrench_matrix
 from walkctl.robot.model import FOOT_LENGTH, FOOT_WIDTH, SIDES, RobotModel
@@ -366,3 +367,69 @@ def test_accurate_settings_reach_the_exact_torques_in_double_support(model: Robo
     result, reference = default.solve(state, request), exact.solve(state, request)
     assert result.solved and reference.solved
     assert np.max(np.abs(result.torques - reference.torques)) < 1.0
+
+
+def _recorded_infeasible_states(model: RobotModel):
+    """The noisy states (and requests) of noise.yaml, seed 3, whose exact QP was infeasible."""
+    data = json.loads((Path(__file__).parent / "data" / "wbc_infeasible_states.json").read_text())
+    for k in data["states"]:
+        request = WbcRequest(
+            k["in_contact"],
+            np.array(k["acceleration_com_in_world"]),
+            np.array(k["angular_acceleration_base_in_world"]),
+            {side: np.array(a) for side, a in k["acceleration_sole_local"].items()},
+            k["contact_damping"],
+        )
+        yield model.update(np.array(k["q"]), np.array(k["v"])), request
+
+
+def test_soft_qp_answers_noisy_states_whose_exact_qp_is_infeasible(model: RobotModel) -> None:
+    """Issue #17: on noisy states that made the exact QP infeasible (an exact solver, DAQP,
+    agrees), the soft QP answers with slack: a solved tick, torques within the effort limits,
+    the equations of motion the QP holds (the floating base's 6 rows and the legs' 12: the
+    leg torques are M qdd + h - J^T lambda, not clipped), the wrenches in their cones, and
+    the slack reported. (The upper body's compensation torques are computed, then clipped: a
+    soft tick's base accelerations can ask more of them than their limits, and the servo
+    holds those joints.)"""
+    for state, request in _recorded_infeasible_states(model):
+        exact = WholeBodyController(model, friction=1.0, params=replace(WbcParams(), solver="daqp"))
+        exact.solve(state, request)
+        assert exact.workspace.last_code is QPStatus.PRIMAL_INFEASIBLE, exact.workspace.last_status
+        wbc = WholeBodyController(model, friction=1.0)
+        result = wbc.solve(state, request)
+        assert result.solved and result.slack is not None, result.status
+        assert wbc.workspace.last_code in INFEASIBLE
+        assert min(result.slack) >= 0.0 and max(result.slack) > 1e-3  # an infeasible QP needs slack
+        qdd, tau, lam = result.joint_accelerations, result.torques, result.wrench_sole_local
+        rhs = np.concatenate([np.zeros(6), tau]) + sum(state.jacobian_sole_local[s].T @ lam[s] for s in SIDES)
+        lhs = state.mass_matrix @ qdd + state.nonlinear_effects
+        held = np.concatenate([np.arange(6), model.leg_v_indices])
+        assert np.max(np.abs(lhs - rhs)[held]) < 1e-3 * np.max(np.abs(state.nonlinear_effects))
+        assert np.all(np.abs(tau) <= model.effort_limit)
+        cone = contact_wrench_matrix(1.0)
+        for side in SIDES:
+            assert np.all(cone @ lam[side] >= -1e-3 * max(1.0, lam[side][2]))
+        # the reported contact slack is the stance feet's acceleration residual of the answer
+        residual = max(
+            np.abs(
+                state.jacobian_sole_local[s] @ qdd
+                + state.bias_sole_local[s]
+                + request.contact_damping * state.velocity_sole_local[s]
+            ).max()
+            for s in SIDES
+            if request.in_contact[s]
+        )
+        assert residual == pytest.approx(result.slack[0], rel=1e-6, abs=1e-9)
+
+
+def test_soft_qp_is_used_only_when_the_exact_qp_is_infeasible(model: RobotModel) -> None:
+    """A solvable tick has no slack; a solver error (iterations run out) answered by the soft
+    QP is still a failure: qp_failures counts solver errors, qp_slack_ticks infeasibility."""
+    state, request = _state(model, 1), _request("left", np.random.default_rng(1))
+    wbc = WholeBodyController(model, friction=1.0)
+    good = wbc.solve(state, request)
+    assert good.solved and good.slack is None
+    wbc.workspace.problem.update_settings(max_iter=1)
+    failed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(2)))
+    assert wbc.workspace.last_code is QPStatus.MAX_ITER_REACHED
+    assert not failed.solved and failed.slack is not None  # answered by the soft QP, but a failure

@@ -183,7 +183,11 @@ class Summary:
     tick_ms: dict[str, float] = field(default_factory=dict)
     mpc_ms: dict[str, float] = field(default_factory=dict)
     wbc_ms: dict[str, float] = field(default_factory=dict)
-    qp_failures: int = 0
+    qp_failures: int = 0  # ticks the whole-body QP's solver failed on (the fallback answered)
+    qp_slack_ticks: int = 0  # ticks whose exact QP was infeasible and the soft QP answered
+    # the largest slack over those ticks: stance feet's acceleration rows [m/s^2 or rad/s^2],
+    # joint-range rows [rad/s^2]
+    qp_max_slack: dict[str, float] = field(default_factory=lambda: {"contact_acceleration": 0.0, "joint_range": 0.0})
     pushes: list[dict[str, Any]] = field(default_factory=list)  # as they began: PushSchedule
     recording: str | None = None
     metrics: dict[str, Any] | None = None  # the scalar indicators (walkctl/metrics.py), None when off
@@ -314,6 +318,11 @@ class ClosedLoop:
                 wbc.add(out.wbc_ms)
                 if out.qp_failed:
                     summary.qp_failures += 1
+                elif out.qp_slack is not None:
+                    summary.qp_slack_ticks += 1
+                    largest = summary.qp_max_slack
+                    largest["contact_acceleration"] = max(largest["contact_acceleration"], out.qp_slack[0])
+                    largest["joint_range"] = max(largest["joint_range"], out.qp_slack[1])
                 if out.heading_command is not None and collector is not None:
                     collector.heading_command = out.heading_command
                 np.abs(out.torques, out=ratio_buffer)
@@ -370,6 +379,7 @@ class ClosedLoop:
         summary.tick_ms = self._tick.summary()
         summary.mpc_ms, summary.wbc_ms = self._mpc.summary(False), self._wbc.summary(False)
         summary.pushes = [dict(entry) for entry in self._push_schedule.applied]
+        summary.qp_max_slack = dict(summary.qp_max_slack)
         summary.metrics = self.metrics.summary() if self.metrics is not None else None
         return summary
 

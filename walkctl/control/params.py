@@ -133,7 +133,8 @@ class QPSettings:
 
     eps_abs: float = param(1e-5, "", "absolute tolerance on the primal and dual residuals", gt=0.0, le=1.0)
     eps_rel: float = param(1e-5, "", "relative tolerance on the primal and dual residuals", ge=0.0, le=1.0)
-    max_iter: int = param(2000, "", "ADMM iterations before giving up (status max_iter_reached)", ge=1, le=10**6)
+    # the whole-body QP's: a few ticks (the link-length error: 0.05 %) need 2000-5000 from cold
+    max_iter: int = param(10000, "", "ADMM iterations before giving up (status max_iter_reached)", ge=1, le=10**6)
     polish: bool = param(False, "", "refine the solution with an active-set step after ADMM")
     rho: float | None = param(0.1, "", "initial ADMM step size (null: OSQP's default)", gt=0.0)
     adaptive_rho_interval: int | None = param(
@@ -156,9 +157,7 @@ class FootstepLimits:
     backward: float = param(0.30, "m", "largest step backward", ge=0.0, le=2.0)
     min_width: float = param(0.15, "m", "smallest lateral gap between the feet (never crossing)", ge=0.0, le=1.0)
     max_width: float = param(0.50, "m", "largest lateral gap between the feet", gt=0.0, le=2.0)
-    max_turn: float = param(
-        0.3, "rad", "turning: largest yaw change from one footstep to the next", gt=0.0, le=1.0
-    )
+    max_turn: float = param(0.3, "rad", "turning: largest yaw change from one footstep to the next", gt=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
@@ -182,9 +181,13 @@ class MpcParams:
     weights: FootstepWeights = param(FootstepWeights(), "", "cost weights")
     limits: FootstepLimits = param(FootstepLimits(), "", "kinematic reach")
     solver: QPSolver = param("osqp", "", "the footstep QP's solver: osqp (ADMM) or daqp (dual active set)")
-    # rho and its adaptation left at OSQP's defaults
+    # rho and its adaptation left at OSQP's defaults; polished, so the footsteps are the exact
+    # optimum (benchmarks/bench_qp.py: within 1e-13 m of an exact reference) and not ADMM's
+    # 1e-5 approximation, which at 0.6 m/s let the robot fall (docs/results.md)
     qp: QPSettings = param(
-        QPSettings(max_iter=400, rho=None, adaptive_rho_interval=None), "", "the footstep QP's OSQP settings"
+        QPSettings(max_iter=400, rho=None, adaptive_rho_interval=None, polish=True),
+        "",
+        "the footstep QP's OSQP settings",
     )
 
 
@@ -200,13 +203,19 @@ class WbcWeights:
         1e-5, "1/N^2", "stance wrench, scaled per foot by its share of the CoM distance", ge=0.0
     )
     wrench_regularization: float = param(1e-7, "1/N^2", "every foot's wrench", ge=0.0)
+    # 1e-5: enough for OSQP to converge along the internal directions (under position noise the
+    # QP ran out of iterations on 2 % of the ticks without it), not so stiff that it moves the
+    # feet's split where a contact row binds (1e-4 fell with the link-length error; docs/wbc.md)
     internal_wrench: float = param(
-        0.0, "1/N^2", "double support: feet's wrenches off the distribution's split of their net wrench", ge=0.0
+        1e-5, "1/N^2", "double support: feet's wrenches off the distribution's split of their net wrench", ge=0.0
     )
     acceleration_regularization: float = param(1e-3, "1/(m/s^2)^2", "base and leg accelerations", ge=0.0)
     relaxed_contact: float = param(
-        1e4, "1/(m/s^2)^2", "stance feet's no-acceleration as a task, in the relaxed re-solve", ge=0.0
+        1e4, "1/(m/s^2)^2", "soft QP: stance feet's no-acceleration as a task (residual: the contact slack)", ge=0.0
     )
+    # below the tasks' weights: in a soft tick the joint range (a margin inside the URDF's
+    # stops, read through noisy sensors) gives way before the CoM, the torso or the swing foot
+    joint_range_slack: float = param(10.0, "1/(rad/s^2)^2", "soft QP: slack on the leg joints' range rows", gt=0.0)
 
 
 @dataclass(frozen=True)
@@ -226,10 +235,8 @@ class WbcParams:
 
     weights: WbcWeights = param(WbcWeights(), "", "task weights")
     com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
-    solver: QPSolver = param(
-        "osqp", "", "solver of the exact and the relaxed QP: osqp (ADMM) or daqp (dual active set)"
-    )
-    qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the relaxed QP")
+    solver: QPSolver = param("osqp", "", "solver of the exact and the soft QP: osqp (ADMM) or daqp (dual active set)")
+    qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the soft QP")
     joint_range_margin: float = param(0.05, "rad", "leg joints kept this far inside the URDF range", ge=0.0, le=0.5)
     min_knee_flexion: float = param(
         0.2, "rad", "knee lower bound, away from the stretched-leg singularity", ge=0.0, le=1.5
@@ -248,7 +255,7 @@ class WbcParams:
         1e-9, "m", "CoM-to-feet distances summing below this: half the weight each", gt=0.0, le=1.0
     )
     free_range_resolve: bool = param(
-        False, "", "when the exact QP fails, re-solve it with the joint-range rows dropped before the relaxed re-solve"
+        False, "", "when the exact QP fails, re-solve it with the joint-range rows dropped before the soft QP"
     )
     fallback_decay: float = param(0.95, "", "last good torques x this per consecutive failed tick", ge=0.0, le=1.0)
 

@@ -47,6 +47,7 @@ class QPStatus(enum.IntEnum):
 
 
 SOLVED = frozenset({QPStatus.SOLVED, QPStatus.SOLVED_INACCURATE})  # x is a solution
+INFEASIBLE = frozenset({QPStatus.PRIMAL_INFEASIBLE, QPStatus.PRIMAL_INFEASIBLE_INACCURATE})  # no x exists
 _STATUS = {int(s): s for s in QPStatus}  # OSQP's integer -> QPStatus, without the enum's lookup
 
 
@@ -333,6 +334,7 @@ class QPWorkspace:
         self.problem: OSQPProblem | DAQPProblem | None = None
         self.n, self.m = n, a_mask.shape[0]
         self.last_status = "not run"  # the solver's wording
+        self.last_code = QPStatus.UNSOLVED  # the same status by name
         self.last_iterations = 0
 
     def solve(
@@ -363,6 +365,7 @@ class QPWorkspace:
         else:
             self.problem.update(q=q, l=lower, u=upper, Px=Px, Ax=Ax)
         status, self.last_status, self.last_iterations, x = self.problem.solve()
+        self.last_code = status
         if status not in SOLVED or x is None or not np.isfinite(x).all():
             return None
         return x

@@ -44,4 +44,9 @@ class StandController:
         )
         result = self.wbc.solve(state, WbcRequest(dict.fromkeys(SIDES, True), com_acc, torso_acc))
         ms = (time.perf_counter() - start) * 1e3
-        return ControlOutput(torques=result.torques, wbc_ms=ms, qp_failed=not result.solved)
+        return ControlOutput(
+            torques=result.torques,
+            wbc_ms=ms,
+            qp_failed=not result.solved,
+            qp_slack=result.slack if result.solved else None,
+        )

@@ -15,8 +15,8 @@ needs the values at the fixed sparsity pattern (``Px``, ``Ax``) and the vectors 
   - ``l``, ``u``: each constraint's constant bounds, from a template per support and form, then
     its per-tick bounds written into views of its rows.
 
-``check`` compares ``fill`` with ``build`` on probe states, in every support and in the relaxed
-form; ``WholeBodyController`` runs it at set-up.
+``check`` compares ``fill`` with ``build`` on probe states, in every support, in the problem's
+form (exact, or soft); ``WholeBodyController`` runs it at set-up for both problems.
 """
 
 from __future__ import annotations
@@ -144,8 +144,10 @@ class Assembly:
 
     # --- per tick -----------------------------------------------------------------------------
 
-    def fill(self, state: RobotState, request: WbcRequest, relaxed: bool = False) -> None:
-        """Px, Ax, q, lower, upper of ``build(state, request, relaxed)`` at the pattern."""
+    def fill(self, state: RobotState, request: WbcRequest, relaxed: bool | None = None) -> None:
+        """Px, Ax, q, lower, upper of ``build(state, request, relaxed)`` at the pattern (the
+        problem's own form unless ``relaxed`` says otherwise)."""
+        relaxed = self.problem.soft if relaxed is None else relaxed
         # A: one gather
         self._src_m[:] = state.mass_matrix.reshape(-1)
         jac = state.jacobian_sole_local
@@ -182,7 +184,7 @@ class Assembly:
 
     def check(self, state: RobotState, seed: int = 1) -> None:
         """Raise if ``fill`` and ``build`` disagree (beyond rounding) on perturbations of
-        ``state``, in every support, exact and relaxed."""
+        ``state``, in every support, in the problem's form."""
         problem, model = self.problem, self.problem.model
         rng = np.random.default_rng(seed)
         for k in range(2):
@@ -193,7 +195,7 @@ class Assembly:
                 contact = dict(zip(SIDES, support, strict=True))
                 swing = {s: rng.normal(size=6) for s in SIDES if not contact[s]}
                 request = WbcRequest(contact, rng.normal(size=3), rng.normal(size=3), swing)
-                for relaxed in (False, True):
+                for relaxed in (problem.soft,):
                     objective, constraint = problem.build(probe, request, relaxed)
                     self.fill(probe, request, relaxed)
                     reference = (

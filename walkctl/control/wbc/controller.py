@@ -4,8 +4,13 @@ the torso + the support state -> joint accelerations and contact wrenches (one Q
 
 The QP's terms are listed in ``problem.py`` (one module each in ``terms/``), its parameters in
 ``params.py``; this module sets up the solver workspaces (OSQP or DAQP, ``params.solver``),
-solves, and falls back when the QP does not solve. ``WbcRequest``, ``WbcResult``, ``WbcParams``, ``WbcWeights`` and
-``regulate_com_acceleration`` are importable from here.
+solves, and answers with the soft QP (slack on the stance feet's acceleration rows and the
+joint-range rows; feasible by construction) when the exact QP does not solve. An exact QP the
+solver certifies infeasible answered by the soft QP is a solved tick with slack
+(``WbcResult.slack``); any other solver outcome is a failure (``solved`` False), whose answer is
+the soft QP's, or the last good torques decayed when that fails too. ``WbcRequest``,
+``WbcResult``, ``WbcParams``, ``WbcWeights`` and ``regulate_com_acceleration`` are importable
+from here.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from walkctl.control.params import ComAccelerationLimits, WbcParams, WbcWeights
-from walkctl.control.qp import QPWorkspace
+from walkctl.control.qp import INFEASIBLE, QPWorkspace
 from walkctl.control.wbc.assembly import Assembly
 from walkctl.control.wbc.problem import WbcProblem
 from walkctl.control.wbc.request import WbcRequest, WbcResult
@@ -39,6 +44,7 @@ class WholeBodyController:
         self.friction = friction
         self.params = params
         self.problem = WbcProblem(model, friction, params)
+        self.soft_problem = WbcProblem(model, friction, params, soft=True)
         self.layout = self.problem.layout
         self._last_good: np.ndarray | None = None
         self._failures_in_a_row = 0
@@ -52,25 +58,31 @@ class WholeBodyController:
             if isinstance(term, JointPositionLimits)
         )
         self.assembly: Assembly | None = None
+        self.soft_assembly: Assembly | None = None
+        self._range_slack = self.soft_problem.layout.range_slack
         self._actuated_rows = np.arange(6, model.nv)
         self._neg_effort_limit = -model.effort_limit
         self._qdd_slice = self.layout.qdd
         self._wrench_slices = tuple((side, self.layout.wrench(side)) for side in SIDES)
 
     def build(self, state: RobotState, request: WbcRequest, relaxed: bool = False) -> tuple[Objective, Constraint]:
-        """The dense QP for this tick (``WbcProblem.build``)."""
-        return self.problem.build(state, request, relaxed)
+        """The dense QP for this tick (``WbcProblem.build``): the exact one, or (``relaxed``) the
+        soft one, whose x has the joint-range slack after the wrenches."""
+        return (self.soft_problem if relaxed else self.problem).build(state, request)
 
     def _set_up(self, state: RobotState) -> None:
-        """The workspaces' fixed pattern, and the fast assembly of their values (checked against
-        ``build`` on probe states, every support, exact and relaxed)."""
+        """The workspaces' fixed patterns, and the fast assembly of their values (checked against
+        ``build`` on probe states, every support, exact and soft)."""
         p_mask, a_mask = self.problem.pattern(state)
         self.workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
-        self.relaxed_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
         if self.params.free_range_resolve:
             self.free_range_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
         self.assembly = Assembly(self.problem, state, *self.workspace.pattern)
         self.assembly.check(state)
+        soft_p, soft_a = self.soft_problem.pattern(state)
+        self.relaxed_workspace = QPWorkspace(soft_p, soft_a, self.params.qp, self.params.solver)
+        self.soft_assembly = Assembly(self.soft_problem, state, *self.relaxed_workspace.pattern)
+        self.soft_assembly.check(state)
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
         if self.workspace is None:
@@ -80,6 +92,7 @@ class WholeBodyController:
         x = self.workspace.solve_values(assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper)
         status, iterations = self.workspace.last_status, self.workspace.last_iterations
         solved = x is not None
+        slack = None
         if x is None and self.free_range_workspace is not None:
             # first fallback (opt-in): the exact contacts, the joint-range rows dropped
             assembly.lower[self._range_rows] = -np.inf
@@ -87,11 +100,14 @@ class WholeBodyController:
             x = self.free_range_workspace.solve_values(
                 assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper
             )
-        if x is None:  # next fallback: the same physics with the contacts as a heavy task
-            assembly.fill(state, request, relaxed=True)
-            x = self.relaxed_workspace.solve_values(
-                assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper
-            )
+        if x is None:  # the soft QP: the same physics, slack on the contacts and the joint ranges
+            soft = self.soft_assembly
+            soft.fill(state, request)
+            x = self.relaxed_workspace.solve_values(soft.Px, soft.q, soft.Ax, soft.lower, soft.upper)
+            if x is not None:
+                slack = self.slack(state, request, x)
+                # an infeasible exact QP is what the slack is for; a solver error stays a failure
+                solved = self.workspace.last_code in INFEASIBLE
         if x is not None:
             torques = self.torques_from_solution(state, x)
             if np.isfinite(torques).all():
@@ -101,7 +117,7 @@ class WholeBodyController:
                 qdd = np.zeros(self.model.nv)
                 qdd[self.layout.active_v] = x[self._qdd_slice]
                 wrenches = {side: x[part].copy() for side, part in self._wrench_slices}
-                return WbcResult(torques, qdd, wrenches, solved, status, iterations)
+                return WbcResult(torques, qdd, wrenches, solved, status, iterations, slack)
         # Last fallback: the last good torques, decayed, so that a transient failure is bridged and a
         # persistent one fades out instead of holding stale torques.
         self._failures_in_a_row += 1
@@ -110,6 +126,20 @@ class WholeBodyController:
         else:
             torques = self._last_good * self.params.fallback_decay**self._failures_in_a_row
         return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False, status, iterations)
+
+    def slack(self, state: RobotState, request: WbcRequest, x: np.ndarray) -> tuple[float, float]:
+        """The soft QP's largest slack at its solution x: (the stance feet's acceleration rows,
+        |J qdd + Jdot v + k J v| [m/s^2 or rad/s^2]; the joint-range rows, |s| [rad/s^2])."""
+        contact = 0.0
+        qdd = x[self._qdd_slice]
+        for side in SIDES:
+            if request.in_contact[side]:
+                residual = state.jacobian_sole_local[side][:, self.layout.active_v] @ qdd
+                residual += state.bias_sole_local[side]
+                if request.contact_damping:
+                    residual += request.contact_damping * state.velocity_sole_local[side]
+                contact = max(contact, float(np.abs(residual).max()))
+        return contact, float(np.abs(x[self._range_slack]).max(initial=0.0))
 
     def torques_from_solution(self, state: RobotState, x: np.ndarray) -> np.ndarray:
         """Eq. 2, actuated rows: tau = M_a qdd + h_a - J_a^T lambda (upper body: gravity and

@@ -25,6 +25,7 @@ from walkctl.control.wbc.terms.force_distribution import WrenchRegularization
 from walkctl.control.wbc.terms.internal_wrench import InternalWrench
 from walkctl.control.wbc.terms.joint_position_limits import JointPositionLimits
 from walkctl.control.wbc.terms.joint_torque_limits import JointTorqueLimits
+from walkctl.control.wbc.terms.range_slack import RangeSlack
 from walkctl.control.wbc.terms.relaxed_contact import RelaxedContact
 from walkctl.control.wbc.terms.swing_foot import SwingFoot
 from walkctl.robot.model import SIDES, RobotModel, RobotState
@@ -62,9 +63,13 @@ class DenseObjective:
 
 
 class WbcProblem:
-    def __init__(self, model: RobotModel, friction: float, params: WbcParams) -> None:
+    """The exact QP (``soft`` False) or the soft one (``soft`` True: the relaxed form, with the
+    joint-range rows' slack as variables; feasible by construction, ``build``)."""
+
+    def __init__(self, model: RobotModel, friction: float, params: WbcParams, soft: bool = False) -> None:
         self.model = model
-        self.layout = layout = Layout.for_model(model)
+        self.soft = soft
+        self.layout = layout = Layout.for_model(model, range_slack=soft)
         w = params.weights
         self.tasks: list[Task] = [
             ComAcceleration(w.com, friction, params.com_acceleration_limits),
@@ -82,6 +87,7 @@ class WbcProblem:
             ),
             SwingFoot(w.swing_foot),
             RelaxedContact(w.relaxed_contact),
+            RangeSlack(layout, w.joint_range_slack),
         ]
         max_normal_force = params.max_normal_force_factor * model.total_mass * GRAVITY
         self.constraints: list[ConstraintTerm] = [
@@ -102,7 +108,8 @@ class WbcProblem:
         self.constraint_rows = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:], strict=True)]
         self.n_rows = int(starts[-1])
 
-    def objective(self, state: RobotState, request: WbcRequest, relaxed: bool = False) -> DenseObjective:
+    def objective(self, state: RobotState, request: WbcRequest, relaxed: bool | None = None) -> DenseObjective:
+        relaxed = self.soft if relaxed is None else relaxed
         sink = DenseObjective(self.layout)
         for task in self.tasks:
             task.write(state, request, relaxed, sink)
@@ -111,12 +118,18 @@ class WbcProblem:
     def constraint_matrix(self, state: RobotState) -> np.ndarray:
         return np.vstack([term.matrix(state) for term in self.constraints])
 
-    def build(self, state: RobotState, request: WbcRequest, relaxed: bool = False) -> tuple[Objective, Constraint]:
-        """The QP for this tick. ``relaxed``: the stance feet's no-acceleration (Eq. 3) becomes a
-        heavily weighted task instead of an equality; the QP is then always feasible (zero
-        wrenches and any admissible torques satisfy it), at the price of a foot that may slip or
-        tilt, and the joint-range rows are dropped. Used only when the exact problem has no
-        solution."""
+    def build(
+        self, state: RobotState, request: WbcRequest, relaxed: bool | None = None
+    ) -> tuple[Objective, Constraint]:
+        """The QP for this tick, in the problem's form unless ``relaxed`` says otherwise.
+        ``relaxed`` (the soft QP's form): the stance feet's no-acceleration (Eq. 3) becomes a
+        heavily weighted task instead of an equality (its residual is the contacts' slack), and
+        the joint-range rows take slack variables (soft problem) or are dropped (exact layout).
+        With the slack the QP is feasible by construction: the free fall (zero wrenches,
+        qdd = M^-1 (S tau - h) for any admissible tau) satisfies the dynamics, the contact
+        wrench rows and the torque limits, and the slack takes up the joint ranges. Used only
+        when the exact problem has no solution."""
+        relaxed = self.soft if relaxed is None else relaxed
         objective = self.objective(state, request, relaxed)
         lower, upper = np.zeros(self.n_rows), np.zeros(self.n_rows)
         for term, rows in zip(self.constraints, self.constraint_rows, strict=True):

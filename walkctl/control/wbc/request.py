@@ -25,6 +25,9 @@ class WbcResult:
     torques: np.ndarray  # (28,) model joint order [N m]
     joint_accelerations: np.ndarray  # (nv,) qdd with the upper body at 0
     wrench_sole_local: dict[str, np.ndarray]  # (6,) [N, N m] per foot
-    solved: bool
-    status: str  # OSQP's wording of the exact QP's status
+    solved: bool  # the exact QP solved, or it is infeasible and the soft QP answered
+    status: str  # the solver's wording of the exact QP's status
     iterations: int
+    # the answer came from the soft QP: its largest slack, (stance feet's acceleration rows
+    # [m/s^2 or rad/s^2], joint-range rows [rad/s^2]); None for the exact QP's answer
+    slack: tuple[float, float] | None = None

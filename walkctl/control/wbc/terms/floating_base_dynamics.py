@@ -18,6 +18,7 @@ def eom_rows(state: RobotState, layout: Layout, rows: np.ndarray) -> np.ndarray:
     G[:, layout.qdd] = state.mass_matrix.take(rows, axis=0).take(layout.active_v, axis=1)
     for side in SIDES:
         G[:, layout.wrench(side)] = -state.jacobian_sole_local[side].take(rows, axis=1).T
+    G[:, layout.range_slack] = 0.0  # the soft QP's slack is not in the dynamics
     return G
 
 

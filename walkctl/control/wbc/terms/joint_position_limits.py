@@ -1,8 +1,10 @@
 """Leg joint accelerations that keep q within the joint range over a horizon h:
 q + v h + qdd h^2 / 2 in [lower, upper], the bounds clipped to +-max_acceleration and always
 containing the braking acceleration -v/h (so the rows never conflict with each other).
-Identity rows on the leg accelerations; freed in the relaxed form, where they could conflict
-with the torque limits.
+Identity rows on the leg accelerations. In the soft QP (``layout.n_range_slack``) each row
+has its slack: lower <= qdd_j + s_j <= upper, s priced by ``range_slack.RangeSlack``, so a
+range the noise or the model puts out of reach no longer conflicts with the contacts or the
+torque limits; a layout without slack in the relaxed form frees the rows instead.
 
 The range is the URDF's with a margin, and the knees kept bent enough to stay away from the
 stretched-leg singularity."""
@@ -43,18 +45,24 @@ class JointPositionLimits:
 
     def matrix(self, state: RobotState) -> np.ndarray:
         G = np.zeros((self.n_rows, self.layout.n))
-        G[np.arange(self.n_rows), 6 + np.arange(self.n_rows)] = 1.0
+        rows = np.arange(self.n_rows)
+        G[rows, 6 + rows] = 1.0
+        if self.layout.n_range_slack:
+            G[rows, self.layout.range_slack.start + rows] = 1.0
         return G
 
+    def _freed(self, relaxed: bool) -> bool:
+        return relaxed and not self.layout.n_range_slack
+
     def constant_bounds(self, in_contact: dict[str, bool], relaxed: bool, lower: np.ndarray, upper: np.ndarray) -> None:
-        if relaxed:
+        if self._freed(relaxed):
             lower[:] = -INF
             upper[:] = INF
 
     def bounds(
         self, state: RobotState, request: WbcRequest, relaxed: bool, lower: np.ndarray, upper: np.ndarray
     ) -> None:
-        if relaxed:
+        if self._freed(relaxed):
             return
         q, v = state.q.take(self._leg_q), state.v.take(self._leg_v)
         h, a_max, r = self.horizon, self.max_acceleration, self._range

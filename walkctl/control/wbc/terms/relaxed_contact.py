@@ -1,4 +1,4 @@
-"""In the relaxed re-solve only: each stance foot's no-acceleration (Eq. 3) as a heavily
+"""In the soft QP only (the relaxed form): each stance foot's no-acceleration (Eq. 3) as a heavily
 weighted task, J qdd + Jdot v = 0, instead of an equality (``contact_acceleration.py`` frees
 its rows in that form)."""
 
