@@ -1,12 +1,15 @@
 # The paper's robustness figures as one sweep suite (Faraji et al. 2014, Sec. IV):
 #   walkctl sweep experiments/tolerance.yaml --jobs 2
-# Each row bisects for the largest value at which the robot does not fall (every seed).
+# Each row bisects for the largest value at which the robot does not fall with any of its
+# 3 seeds (`--seeds K` overrides; a row may set its own `seeds:`). A seed draws only the
+# noise (and a rough terrain without its own seed), so where a value has neither, one run
+# stands for every seed (the trials file marks the copies `same_run_as_seed`).
 # "paper" is the value the paper reports for the same test. Table I and II tests are
 # in-place stepping (experiments/stepping.yaml) shortened to 30 s (60 steps) here to keep
-# the suite near an hour on 2 cores; `walkctl run experiments/noise.yaml` etc. run 60 s.
+# the suite within an hour on 2 cores; `walkctl run experiments/noise.yaml` etc. run 60 s.
 name: tolerance
 experiment: experiments/stepping.yaml
-seeds: 1
+seeds: 3
 set: {duration: 30.0}
 rows:
   # Table I: maximum tolerable noise (zero-mean Gaussian, std sigma)

@@ -103,7 +103,10 @@ class FakeExecutor:
 
 
 def _sweep(seeds: int, tolerance: float = 0.25, low: float = 0.0, high: float = 20.0):
-    return single_sweep(EXPERIMENTS / "stepping.yaml", "robot.added_mass.pelvis", low, high, tolerance, seeds, [])
+    """A pelvis-mass sweep with torque noise: every seed is its own run (without noise one run
+    would stand for every seed, ``Experiment.seed_matters``)."""
+    noisy = ["perturbations.noise.torque_nm=0.5"]
+    return single_sweep(EXPERIMENTS / "stepping.yaml", "robot.added_mass.pelvis", low, high, tolerance, seeds, noisy)
 
 
 def _keys(records: list[dict]) -> list[tuple[float, int]]:

@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
 
 # --- synthetic trials: the robot "falls" when the swept pelvis mass exceeds a limit that
-# depends a little on the seed (so every seed must be run) --------------------------------
+# depends a little on the seed (so every seed must be run: the sweeps below have torque noise,
+# without which every seed is the same run and only the first runs) ------------------------
 
 LIMIT_KG = 7.3
 
@@ -36,8 +37,37 @@ def synthetic_trial(tree: dict, source: str) -> dict:
     return synthetic_summary(fell, 3.0)
 
 
-def _mass_sweep(seeds: int = 2):
-    return single_sweep(EXPERIMENTS / "stepping.yaml", "robot.added_mass.pelvis", 0.0, 20.0, 0.25, seeds, [])
+def _mass_sweep(seeds: int = 2, noisy: bool = True):
+    sets = ["perturbations.noise.torque_nm=0.5"] if noisy else []
+    return single_sweep(EXPERIMENTS / "stepping.yaml", "robot.added_mass.pelvis", 0.0, 20.0, 0.25, seeds, sets)
+
+
+def test_where_the_seed_changes_nothing_one_run_stands_for_every_seed(tmp_path: Path) -> None:
+    """Without noise (or an unseeded rough terrain) every seed is the same run: the first
+    seed's trial runs, and the file has it once per seed, marked ``same_run_as_seed``; an
+    interrupted copy is completed on resume."""
+    (result,) = SweepRunner(_mass_sweep(seeds=3, noisy=False), tmp_path, jobs=1, run=synthetic_trial).run()
+    assert LIMIT_KG - 0.25 <= result.limit <= LIMIT_KG
+    records = TrialLog(tmp_path / TRIALS_FILE).load()
+    runs = [r for r in records if "same_run_as_seed" not in r]
+    assert {r["seed"] for r in runs} == {0}
+    assert len(records) == 3 * len(runs)
+    for run in runs:
+        mine = [r for r in records if r["value"] == run["value"]]
+        assert sorted(r["seed"] for r in mine) == [0, 1, 2]
+        assert {r["survived"] for r in mine} == {run["survived"]}
+        assert [r.get("same_run_as_seed") for r in mine if r["seed"] != 0] == [0, 0]
+    # a file cut after a first seed's trial, before its copies: resume writes the copies, runs nothing
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    lines = (tmp_path / TRIALS_FILE).read_text().splitlines(keepends=True)
+    (cut / TRIALS_FILE).write_text("".join(lines[:-2]))
+    resumed = SweepRunner(_mass_sweep(seeds=3, noisy=False), cut, jobs=1, resume=True, run=synthetic_trial)
+    (again,) = resumed.run()
+    assert again.limit == result.limit
+    after = TrialLog(cut / TRIALS_FILE).load()
+    assert len([r for r in after if "same_run_as_seed" not in r]) == len(runs)  # nothing ran again
+    assert len(after) == len(records)
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
@@ -292,9 +322,9 @@ def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> 
     from walkctl.sweep.runner import RowResult
     from walkctl.sweep.suite import load_suite
 
-    plan = load_suite(EXPERIMENTS / "tolerance.yaml", [], seeds=3)
+    plan = load_suite(EXPERIMENTS / "tolerance.yaml", [])
     row = plan.rows[0]
-    assert row.seeds == (0, 1, 2)
+    assert row.seeds == (0, 1, 2)  # the file's default: 3 seeds
     outcomes = {(1.0, 0): True, (1.0, 1): True, (1.0, 2): True, (2.0, 0): True, (2.0, 1): False, (2.0, 2): True}
     outcomes |= {(3.0, 0): False}
     trials = [{"value": v, "seed": k, "survived": ok} for (v, k), ok in outcomes.items()]
@@ -303,7 +333,7 @@ def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> 
     assert single_seed_limit(result) == 2.0  # seed 0 alone survived 2 and fell at 3
     assert "1-seed limit" in text_table([result]) and "2: 2/3" in markdown_table([result])
     # one seed: the table keeps its old columns
-    one = load_suite(EXPERIMENTS / "tolerance.yaml", []).rows[0]  # the file's seeds: 1
+    one = load_suite(EXPERIMENTS / "tolerance.yaml", [], seeds=1).rows[0]
     assert "1-seed limit" not in text_table([RowResult(one, 1.0, (1.0, 2.0), "bracketed", [])])
 
 

@@ -287,9 +287,14 @@ class _SweepPrinter:
             outcome = f"survived {record['sim_time']:.1f} s"
         else:
             outcome = f"FELL at {record['fall_time']:.2f} s ({record['fall_reason']})"
+        same = record.get("same_run_as_seed")
+        if same is None:
+            cost = f"wall {record['wall_time']:.0f} s"
+        else:
+            cost = f"the run of seed {same} (no noise there: every seed alike)"
         line = (
             f"{'resumed ' if cached else ''}[{record['row']}] {record['value']:.5g}  seed {record['seed']}: "
-            f"{outcome}, wall {record['wall_time']:.0f} s"
+            f"{outcome}, {cost}"
         )
         if self.progress is None:  # resumed trials replayed before the bar starts
             typer.echo(line, err=True)

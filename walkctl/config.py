@@ -351,6 +351,15 @@ class Experiment(_Frozen):
     def recording_path(self) -> Path:
         return Path(self.output.recording.format(name=self.name))
 
+    @property
+    def seed_matters(self) -> bool:
+        """Whether the run depends on ``seed``: the seed draws only the sensor noise, the torque
+        noise and a rough terrain that has no seed of its own; without those every seed gives
+        the same run (the simulation is deterministic; tests/test_experiment.py checks it)."""
+        noise, terrain = self.perturbations.noise, self.world.terrain
+        noisy = noise.position_deg > 0.0 or noise.velocity_deg_s > 0.0 or noise.torque_nm > 0.0
+        return noisy or (terrain.kind == "rough" and terrain.seed is None)
+
 
 # --- loading --------------------------------------------------------------------------------
 

@@ -54,6 +54,13 @@ def _several_seeds(results: list[RowResult]) -> bool:
     return any(len(r.row.seeds) > 1 for r in results)
 
 
+def _same_run_note(result: RowResult) -> str:
+    copies = sum("same_run_as_seed" in t for t in result.trials)
+    if not copies:
+        return ""
+    return f" ({copies} of {len(result.trials)} trials are one run standing for every seed: no noise there)"
+
+
 def survival_text(result: RowResult) -> str:
     """'value: survived/tried' for each value tried (the values where some seed fell and some
     survived show how much of the limit is luck)."""
@@ -110,7 +117,7 @@ def markdown_table(results: list[RowResult]) -> str:
     lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
     if _several_seeds(results):
         lines += ["", "Survival by value (seeds that survived / seeds tried):", ""]
-        lines += [f"- {r.row.name}: {survival_text(r)}" for r in results]
+        lines += [f"- {r.row.name}: {survival_text(r)}{_same_run_note(r)}" for r in results]
     return "\n".join(lines)
 
 

@@ -124,6 +124,8 @@ class RowSearch:
     search: Bisection = field(init=False)
     # values being tried: value -> seed -> survived (a seed absent = not finished)
     open: dict[float, dict[int, bool]] = field(default_factory=dict)
+    # value -> whether its run depends on the seed (``Experiment.seed_matters``)
+    _seed_matters: dict[float, bool] = field(default_factory=dict)
     running: set[tuple[float, int]] = field(default_factory=set)
     trials: list[dict] = field(default_factory=list)
 
@@ -148,15 +150,26 @@ class RowSearch:
         del self.open[value]
         return True
 
+    def seed_matters(self, value: float) -> bool:
+        """Whether the seeds at ``value`` are different runs; if not, the first seed's trial
+        stands for every seed (``SweepRunner`` writes it once per seed, ``same_run_as_seed``)."""
+        matters = self._seed_matters.get(value)
+        if matters is None:
+            matters = self._seed_matters[value] = self.row.experiment_at(value, self.row.seeds[0]).seed_matters
+        return matters
+
+    def seeds_to_run(self, value: float) -> tuple[int, ...]:
+        return self.row.seeds if self.seed_matters(value) else self.row.seeds[:1]
+
     def next_seed(self, value: float) -> int | None:
-        for seed in self.row.seeds:
+        for seed in self.seeds_to_run(value):
             if seed not in self.open[value] and (value, seed) not in self.running:
                 return seed
         return None
 
     def estimated_trials(self) -> int:
         halvings = max(0, math.ceil(math.log2((self.row.high - self.row.low) / self.row.tolerance)))
-        return len(self.row.seeds) * (2 + halvings)
+        return len(self.seeds_to_run(self.row.low)) * (2 + halvings)
 
 
 @dataclass(frozen=True)
@@ -265,6 +278,9 @@ class SweepRunner:
                     record = self._cache.get((rs.row.name, value, seed))
                     if record is not None:
                         self._take(rs, value, seed, record, cached=True)  # settles the value if it can
+                first = self._cache.get((rs.row.name, value, rs.row.seeds[0]))
+                if first is not None:  # (copies cut off by an interruption are written now)
+                    self._same_run(rs, value, first, cached=False)
         self._replayed = True
 
     @property
@@ -319,6 +335,7 @@ class SweepRunner:
             "steps_taken": summary["steps_taken"],
             "max_torque_ratio": summary["max_torque_ratio"],
             "qp_failures": summary["qp_failures"],
+            "qp_slack_ticks": summary.get("qp_slack_ticks", 0),
             "metrics": trial_metrics(summary.get("metrics")),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
@@ -387,3 +404,21 @@ class SweepRunner:
         record = self._record(rs, value, seed, finished.summary, time.monotonic() - started)
         self.log.append(record)
         self._take(rs, value, seed, record, cached=False)
+        if seed == rs.row.seeds[0]:
+            self._same_run(rs, value, record, cached=False)
+
+    def _same_run(self, rs: RowSearch, value: float, record: dict, cached: bool) -> None:
+        """Where the seed changes nothing, the first seed's trial written for the other seeds
+        (``same_run_as_seed``), so that the file and the report have every seed's outcome."""
+        if rs.seed_matters(value):
+            return
+        for other in rs.row.seeds[1:]:
+            if (value, other) in {(v, s) for v, s in self._seen(rs)}:
+                continue
+            copy = {**record, "seed": other, "same_run_as_seed": record["seed"]}
+            self.log.append(copy)
+            self._take(rs, value, other, copy, cached)
+
+    @staticmethod
+    def _seen(rs: RowSearch) -> list[tuple[float, int]]:
+        return [(float(t["value"]), int(t["seed"])) for t in rs.trials]
