@@ -169,7 +169,8 @@ class RowSearch:
 
     def estimated_trials(self) -> int:
         halvings = max(0, math.ceil(math.log2((self.row.high - self.row.low) / self.row.tolerance)))
-        return len(self.seeds_to_run(self.row.low)) * (2 + halvings)
+        # (at ``high``: a swept noise is zero at ``low``, where one run stands for every seed)
+        return len(self.seeds_to_run(self.row.high)) * (2 + halvings)
 
 
 @dataclass(frozen=True)
