@@ -413,13 +413,9 @@ class SweepRunner:
         (``same_run_as_seed``), so that the file and the report have every seed's outcome."""
         if rs.seed_matters(value):
             return
+        written = {int(t["seed"]) for t in rs.trials if float(t["value"]) == value}
         for other in rs.row.seeds[1:]:
-            if (value, other) in {(v, s) for v, s in self._seen(rs)}:
-                continue
-            copy = {**record, "seed": other, "same_run_as_seed": record["seed"]}
-            self.log.append(copy)
-            self._take(rs, value, other, copy, cached)
-
-    @staticmethod
-    def _seen(rs: RowSearch) -> list[tuple[float, int]]:
-        return [(float(t["value"]), int(t["seed"])) for t in rs.trials]
+            if other not in written:
+                copy = {**record, "seed": other, "same_run_as_seed": record["seed"]}
+                self.log.append(copy)
+                self._take(rs, value, other, copy, cached)
