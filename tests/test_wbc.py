@@ -95,7 +95,7 @@ def test_infeasible_request_gives_a_bounded_valid_answer(model: RobotModel) -> N
 
 def test_fallback_on_solver_failure_is_the_last_good_torque_decayed(model: RobotModel) -> None:
     state = _state(model, 2)
-    wbc = WholeBodyController(model, friction=1.0)
+    wbc = WholeBodyController(model, friction=1.0, params=replace(WbcParams(), backup_solver="none"))
     good = wbc.solve(state, _request("double", np.random.default_rng(0)))
     assert good.solved
     wbc.workspace.problem.update_settings(max_iter=1)
@@ -112,7 +112,7 @@ def test_free_range_resolve_keeps_the_stance_foot_exact(model: RobotModel) -> No
     dropped before the relaxed form: the stance foot's Eq. 3 still holds as an equality."""
     state = _state(model, 3)
     request = _request("left", np.random.default_rng(1))
-    wbc = WholeBodyController(model, friction=1.0, params=replace(TIGHT, free_range_resolve=True))
+    wbc = WholeBodyController(model, friction=1.0, params=replace(TIGHT, free_range_resolve=True, backup_solver="none"))
     wbc.solve(_state(model, 2), _request("double", np.random.default_rng(0)))  # sets up the workspaces
     wbc.workspace.problem.update_settings(max_iter=1)
     result = wbc.solve(state, request)
@@ -426,10 +426,41 @@ def test_soft_qp_is_used_only_when_the_exact_qp_is_infeasible(model: RobotModel)
     """A solvable tick has no slack; a solver error (iterations run out) answered by the soft
     QP is still a failure: qp_failures counts solver errors, qp_slack_ticks infeasibility."""
     state, request = _state(model, 1), _request("left", np.random.default_rng(1))
-    wbc = WholeBodyController(model, friction=1.0)
+    wbc = WholeBodyController(model, friction=1.0, params=replace(WbcParams(), backup_solver="none"))
     good = wbc.solve(state, request)
     assert good.solved and good.slack is None
     wbc.workspace.problem.update_settings(max_iter=1)
     failed = wbc.solve(_state(model, 3), _request("left", np.random.default_rng(2)))
     assert wbc.workspace.last_code is QPStatus.MAX_ITER_REACHED
     assert not failed.solved and failed.slack is not None  # answered by the soft QP, but a failure
+
+
+def test_backup_solver_answers_when_the_solver_gives_up(model: RobotModel) -> None:
+    """OSQP out of iterations is no verdict: the backup (DAQP, cold) solves the same exact QP,
+    a solved tick without slack whose torques are DAQP's own answer to that QP."""
+    state, request = _state(model, 3), _request("left", np.random.default_rng(2))
+    wbc = WholeBodyController(model, friction=1.0)
+    wbc.solve(_state(model, 1), _request("left", np.random.default_rng(1)))
+    wbc.workspace.problem.update_settings(max_iter=1)
+    result = wbc.solve(state, request)
+    assert wbc.workspace.last_code is QPStatus.MAX_ITER_REACHED
+    assert result.solved and result.backup and result.slack is None
+    reference = WholeBodyController(model, friction=1.0, params=replace(WbcParams(), solver="daqp"))
+    expected = reference.solve(state, request)
+    assert expected.solved and not expected.backup  # DAQP as the solver has no backup
+    np.testing.assert_allclose(result.torques, expected.torques, atol=1e-6)
+
+
+def test_backup_solver_certifies_infeasibility_for_the_soft_qp(model: RobotModel) -> None:
+    """With OSQP stopped after one iteration on both QPs, a recorded infeasible state still
+    becomes a slack tick: the backup certifies the exact QP infeasible and answers the soft one."""
+    tight = replace(WbcParams(), qp=replace(WbcParams().qp, max_iter=1))
+    for state, request in _recorded_infeasible_states(model):
+        wbc = WholeBodyController(model, friction=1.0, params=tight)
+        result = wbc.solve(state, request)
+        assert wbc.workspace.last_code is QPStatus.MAX_ITER_REACHED
+        assert wbc.backup_workspace.last_code is QPStatus.PRIMAL_INFEASIBLE
+        assert result.solved and result.backup and result.slack is not None and max(result.slack) > 1e-3
+        assert np.all(np.abs(result.torques) <= model.effort_limit)
+        none = WholeBodyController(model, friction=1.0, params=replace(tight, backup_solver="none"))
+        assert not none.solve(state, request).solved  # without the backup: a failure

@@ -185,6 +185,8 @@ class Summary:
     wbc_ms: dict[str, float] = field(default_factory=dict)
     qp_failures: int = 0  # ticks the whole-body QP's solver failed on (the fallback answered)
     qp_slack_ticks: int = 0  # ticks whose exact QP was infeasible and the soft QP answered
+    # ticks the QP's solver gave up on without a verdict and the backup solver answered
+    qp_backup_ticks: int = 0
     # the largest slack over those ticks: stance feet's acceleration rows [m/s^2 or rad/s^2],
     # joint-range rows [rad/s^2]
     qp_max_slack: dict[str, float] = field(default_factory=lambda: {"contact_acceleration": 0.0, "joint_range": 0.0})
@@ -316,6 +318,8 @@ class ClosedLoop:
                 tick.add((clock() - t0) * 1e3)
                 mpc.add(out.mpc_ms)
                 wbc.add(out.wbc_ms)
+                if out.qp_backup:
+                    summary.qp_backup_ticks += 1
                 if out.qp_failed:
                     summary.qp_failures += 1
                 elif out.qp_slack is not None:

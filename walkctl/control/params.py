@@ -237,6 +237,12 @@ class WbcParams:
     com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
     solver: QPSolver = param("osqp", "", "solver of the exact and the soft QP: osqp (ADMM) or daqp (dual active set)")
     qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the soft QP")
+    backup_solver: Literal["daqp", "none"] = param(
+        "daqp",
+        "",
+        "when the solver neither solves a QP nor certifies it infeasible (iterations run out), this one "
+        "solves the same QP cold (unused when it is the solver itself); none: no second opinion",
+    )
     joint_range_margin: float = param(0.05, "rad", "leg joints kept this far inside the URDF range", ge=0.0, le=0.5)
     min_knee_flexion: float = param(
         0.2, "rad", "knee lower bound, away from the stretched-leg singularity", ge=0.0, le=1.5

@@ -49,4 +49,5 @@ class StandController:
             wbc_ms=ms,
             qp_failed=not result.solved,
             qp_slack=result.slack if result.solved else None,
+            qp_backup=result.backup,
         )

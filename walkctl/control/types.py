@@ -31,6 +31,7 @@ class ControlOutput:
     # the whole-body QP answered with slack (its exact form infeasible): the largest slack,
     # (stance feet's acceleration rows [m/s^2 or rad/s^2], joint-range rows [rad/s^2])
     qp_slack: tuple[float, float] | None = None
+    qp_backup: bool = False  # the whole-body QP's answer came from its backup solver
     v_ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
     planned_footsteps_in_world: np.ndarray | None = None
     planned_footstep_yaws: np.ndarray | None = None  # (N,) [rad] turning walks: the plan's headings

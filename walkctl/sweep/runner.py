@@ -337,6 +337,7 @@ class SweepRunner:
             "max_torque_ratio": summary["max_torque_ratio"],
             "qp_failures": summary["qp_failures"],
             "qp_slack_ticks": summary.get("qp_slack_ticks", 0),
+            "qp_backup_ticks": summary.get("qp_backup_ticks", 0),
             "metrics": trial_metrics(summary.get("metrics")),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }

@@ -320,6 +320,7 @@ class WalkController:
             wbc_ms=total_ms - mpc_ms,
             qp_failed=not result.solved,
             qp_slack=result.slack if result.solved else None,
+            qp_backup=result.backup,
             v_ref=self._v_command.copy(),
             planned_footsteps_in_world=planned,
             swing_arc=self._step.arc if self._step is not None else None,

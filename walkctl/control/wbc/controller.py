@@ -5,15 +5,19 @@ the torso + the support state -> joint accelerations and contact wrenches (one Q
 The QP's terms are listed in ``problem.py`` (one module each in ``terms/``), its parameters in
 ``params.py``; this module sets up the solver workspaces (OSQP or DAQP, ``params.solver``),
 solves, and answers with the soft QP (slack on the stance feet's acceleration rows and the
-joint-range rows; feasible by construction) when the exact QP does not solve. An exact QP the
-solver certifies infeasible answered by the soft QP is a solved tick with slack
-(``WbcResult.slack``); any other solver outcome is a failure (``solved`` False), whose answer is
+joint-range rows; feasible by construction) when the exact QP does not solve. When the solver
+gives up without a verdict (OSQP's iterations run out), a backup solver (``params.backup_solver``,
+DAQP) solves the same QP cold, or certifies it infeasible (``WbcResult.backup``). An exact QP
+certified infeasible and answered by the soft QP is a solved tick with slack
+(``WbcResult.slack``); any other outcome is a failure (``solved`` False), whose answer is
 the soft QP's, or the last good torques decayed when that fails too. ``WbcRequest``,
 ``WbcResult``, ``WbcParams``, ``WbcWeights`` and ``regulate_com_acceleration`` are importable
 from here.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -51,6 +55,9 @@ class WholeBodyController:
         self.workspace: QPWorkspace | None = None
         self.relaxed_workspace: QPWorkspace | None = None
         self.free_range_workspace: QPWorkspace | None = None
+        # the backup solver's workspaces, exact and soft (None without one)
+        self.backup_workspace: QPWorkspace | None = None
+        self.soft_backup_workspace: QPWorkspace | None = None
         # the joint-range rows, freed in the free-range re-solve
         (self._range_rows,) = (
             rows
@@ -83,6 +90,12 @@ class WholeBodyController:
         self.relaxed_workspace = QPWorkspace(soft_p, soft_a, self.params.qp, self.params.solver)
         self.soft_assembly = Assembly(self.soft_problem, state, *self.relaxed_workspace.pattern)
         self.soft_assembly.check(state)
+        backup = self.params.backup_solver
+        if backup != "none" and backup != self.params.solver:
+            # cold solves: the backup runs on rare, scattered ticks, whose working sets are unrelated
+            cold = replace(self.params.qp, warm_start=False)
+            self.backup_workspace = QPWorkspace(p_mask, a_mask, cold, backup)
+            self.soft_backup_workspace = QPWorkspace(soft_p, soft_a, cold, backup)
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
         if self.workspace is None:
@@ -91,6 +104,14 @@ class WholeBodyController:
         assembly.fill(state, request)
         x = self.workspace.solve_values(assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper)
         status, iterations = self.workspace.last_status, self.workspace.last_iterations
+        code = self.workspace.last_code
+        backup = False
+        if x is None and code not in INFEASIBLE and self.backup_workspace is not None:
+            # the solver gave up without a verdict: the backup solves the same QP, or certifies it
+            # infeasible (then the soft QP answers, a slack tick)
+            x = self._backup(self.backup_workspace, assembly)
+            backup = x is not None
+            code = self.backup_workspace.last_code
         solved = x is not None
         slack = None
         if x is None and self.free_range_workspace is not None:
@@ -104,10 +125,13 @@ class WholeBodyController:
             soft = self.soft_assembly
             soft.fill(state, request)
             x = self.relaxed_workspace.solve_values(soft.Px, soft.q, soft.Ax, soft.lower, soft.upper)
+            if x is None and self.soft_backup_workspace is not None:
+                x = self._backup(self.soft_backup_workspace, soft)
+                backup = x is not None
             if x is not None:
                 slack = self.slack(state, request, x)
                 # an infeasible exact QP is what the slack is for; a solver error stays a failure
-                solved = self.workspace.last_code in INFEASIBLE
+                solved = code in INFEASIBLE
         if x is not None:
             torques = self.torques_from_solution(state, x)
             if np.isfinite(torques).all():
@@ -117,7 +141,7 @@ class WholeBodyController:
                 qdd = np.zeros(self.model.nv)
                 qdd[self.layout.active_v] = x[self._qdd_slice]
                 wrenches = {side: x[part].copy() for side, part in self._wrench_slices}
-                return WbcResult(torques, qdd, wrenches, solved, status, iterations, slack)
+                return WbcResult(torques, qdd, wrenches, solved, status, iterations, slack, backup)
         # Last fallback: the last good torques, decayed, so that a transient failure is bridged and a
         # persistent one fades out instead of holding stale torques.
         self._failures_in_a_row += 1
@@ -126,6 +150,11 @@ class WholeBodyController:
         else:
             torques = self._last_good * self.params.fallback_decay**self._failures_in_a_row
         return WbcResult(torques, np.zeros(self.model.nv), {s: np.zeros(6) for s in SIDES}, False, status, iterations)
+
+    @staticmethod
+    def _backup(workspace: QPWorkspace, assembly: Assembly) -> np.ndarray | None:
+        """The backup solver's answer to the QP in ``assembly`` (None if it has none)."""
+        return workspace.solve_values(assembly.Px, assembly.q, assembly.Ax, assembly.lower, assembly.upper)
 
     def slack(self, state: RobotState, request: WbcRequest, x: np.ndarray) -> tuple[float, float]:
         """The soft QP's largest slack at its solution x: (the stance feet's acceleration rows,

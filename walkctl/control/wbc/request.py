@@ -31,3 +31,6 @@ class WbcResult:
     # the answer came from the soft QP: its largest slack, (stance feet's acceleration rows
     # [m/s^2 or rad/s^2], joint-range rows [rad/s^2]); None for the exact QP's answer
     slack: tuple[float, float] | None = None
+    # the answer came from the backup solver (``WbcParams.backup_solver``), the solver having
+    # neither solved the QP nor certified it infeasible
+    backup: bool = False
