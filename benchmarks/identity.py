@@ -42,6 +42,7 @@ SCENARIOS = {
         ],
     ),
     "delayed": ("walk.yaml", ["perturbations.delay=0.003"]),
+    "turning": ("walk.yaml", ["controller.v_ref=[0.3,0]", "controller.yaw_rate=0.3"]),  # the turning MPC
 }
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from walkctl import load_experiment, run_experiment
+from walkctl import Session, load_experiment, run_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -175,3 +175,29 @@ def test_walks_over_unperceived_rough_terrain() -> None:
     assert not summary["fell"], summary["fall_reason"]
     assert summary["distance"][0] > 3.5
     assert summary["max_torque_ratio"] <= 1.0
+
+
+@pytest.mark.slow
+def test_step_timing_adaptation_steps_sooner_and_survives_a_push_the_fixed_period_does_not() -> None:
+    """An 80 N, 0.5 s push to the right at 0.7 of the 4th step, walking at 0.4 m/s: with the
+    paper's fixed period the robot falls; with step timing adaptation it steps sooner (a step
+    well short of T) and walks on. (docs/controller.md, "Step timing adaptation".)"""
+    push = (
+        "perturbations.pushes=[{at_step: 4, phase: 0.7, duration: 0.5, magnitude: 80,"
+        " direction_deg: 270, link: pelvis}]"
+    )
+    fixed = _run("walk", "controller.v_ref=[0.4,0]", push, duration=7.0)
+    assert fixed["fell"], "the fixed period survives this push: the test no longer shows the adaptation"
+    exp = load_experiment(
+        EXPERIMENTS / "walk.yaml",
+        ["controller.v_ref=[0.4,0]", "controller.mpc.step_timing.enabled=true", push, "duration=7.0"],
+    )
+    durations: dict[int, float] = {}
+    with Session(exp, metrics=False) as session:
+        clock = getattr(session.controller, "inner", session.controller).clock  # inside the state filter
+        while session.ticks < 7000 and session.step(10):
+            if clock.index >= 1:
+                durations[clock.index] = clock.duration
+        assert not session.fell, session.summary()["fall_reason"]
+    done = [durations[i] for i in sorted(durations)[:-1]]  # the last step is unfinished
+    assert min(done) < 0.45 and all(0.3 - 1e-9 <= d <= 0.7 + 1e-9 for d in done), done

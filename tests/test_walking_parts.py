@@ -8,10 +8,13 @@ import numpy as np
 import pytest
 
 from walkctl.control.footsteps import FootstepMPC, FootstepWeights
-from walkctl.control.gait import Gait, Mode
+from walkctl.control.gait import Gait, Mode, StepClock
 from walkctl.control.lipm import GRAVITY, acceleration, transition
+from walkctl.control.params import FootstepLimits, StepTimingParams
 from walkctl.control.regulators import SpeedRegulator
+from walkctl.control.step_timing import StepTimer
 from walkctl.control.swing import SwingArc
+from walkctl.robot.rotations import rotate_xy
 
 
 @pytest.mark.parametrize("duration", [0.05, 0.25, 0.5])
@@ -201,3 +204,58 @@ def test_speed_regulator_removes_a_steady_bias() -> None:
         measured = 0.8 * reg.command
         reg.update(0.0, np.zeros(2), measured, 0.5)
     np.testing.assert_allclose(0.8 * reg.command, [0.4, 0.0], atol=0.01)
+
+
+def test_step_clock_is_the_fixed_gait_until_a_step_is_retimed() -> None:
+    """Step timing adaptation's clock: the fixed-period gait's phases while no duration is
+    changed; a shortened step ends at its new duration and the next one starts then, nominal."""
+    gait = Gait(0.5, 0.5, 1.0, "left")
+    clock = StepClock(gait)
+    for t in np.arange(0.0, 3.0, 0.001):
+        fixed, clocked = gait.phase(t), clock.phase(t)
+        assert (fixed.mode, fixed.step, fixed.stance) == (clocked.mode, clocked.step, clocked.stance)
+        assert clocked.time_in_mode == pytest.approx(fixed.time_in_mode, abs=1e-9)
+        assert clocked.remaining == pytest.approx(fixed.remaining, abs=1e-9)
+    step, start = clock.index, clock.start
+    clock.set_duration(0.3)
+    assert clock.phase(start + 0.299).step == step
+    after = clock.phase(start + 0.3005)
+    assert after.step == step + 1 and after.time_in_mode == pytest.approx(0.0005, abs=1e-9)
+    assert after.remaining == pytest.approx(0.5 - 0.0005, abs=1e-9)
+
+
+def _periodic_dcm(T: float, d: float, v: float, elapsed: float) -> np.ndarray:
+    """The DCM of the periodic LIPM gait (step v T forward, width d) ``elapsed`` into a left
+    stance at the origin, heading +x."""
+    omega = math.sqrt(GRAVITY / 1.05)
+    e = math.exp(omega * T)
+    # at touchdown the DCM is b = [vT/(e-1), +d/(1+e)] from the new (right) foot at [vT, -d],
+    # and xi(T) = xi(0) e^{omega T} about the stance foot at the origin
+    end = np.array([v * T, -d]) + np.array([v * T / (e - 1.0), d / (1.0 + e)])
+    start = end / e
+    return start * math.exp(omega * elapsed)
+
+
+def test_step_timer_keeps_the_period_on_the_orbit_and_steps_sooner_after_a_push() -> None:
+    """On the periodic gait's DCM the step keeps its nominal duration; with the DCM pushed
+    outward past the widest step, or far forward, the step ends sooner; pushed back towards
+    the stance foot it lasts longer. Never outside [min, max] x nominal."""
+    params = StepTimingParams(enabled=True)
+    timer = StepTimer(params, FootstepLimits(), 1.05, 0.25)
+    T, d, v = 0.5, 0.25, 0.3
+    for elapsed in (0.1, 0.2, 0.3):
+        dcm = _periodic_dcm(T, d, v, elapsed)
+        duration = timer.duration(dcm, np.zeros(2), 0.0, elapsed, T, False, np.array([v, 0.0]))
+        assert duration == pytest.approx(T, abs=1e-3)
+    dcm = _periodic_dcm(T, d, v, 0.1)
+    outward = timer.duration(dcm + [0.0, -0.15], np.zeros(2), 0.0, 0.1, T, False, np.array([v, 0.0]))
+    forward = timer.duration(dcm + [0.2, 0.0], np.zeros(2), 0.0, 0.1, T, False, np.array([v, 0.0]))
+    inward = timer.duration(dcm + [0.0, 0.05], np.zeros(2), 0.0, 0.1, T, False, np.array([v, 0.0]))
+    assert params.min_fraction * T - 1e-9 <= outward < 0.45 and forward < 0.45, (outward, forward)
+    assert 0.5 < inward <= params.max_fraction * T + 1e-9, inward
+    # turning the frame turns the answer with it
+    yaw = 0.7
+    turned = timer.duration(rotate_xy(yaw, dcm + [0.2, 0.0]), np.zeros(2), yaw, 0.1, T, False, np.array([v, 0.0]))
+    assert turned == pytest.approx(forward, abs=1e-9)
+    # too late to change: no answer
+    assert timer.duration(dcm, np.zeros(2), 0.0, params.max_fraction * T, T, False, np.array([v, 0.0])) is None

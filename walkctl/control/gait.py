@@ -62,3 +62,37 @@ class Gait:
         in_step = elapsed - half - (step - 1) * self.step_period
         stance = self.first_stance if step % 2 == 0 else other(self.first_stance)
         return Phase(Mode.WALK, in_step, step, stance, self.step_period - in_step)
+
+
+class StepClock:
+    """The walking steps of a :class:`Gait` whose current step may be given another duration
+    while it lasts (step timing adaptation, ``controller.mpc.step_timing``). Each step starts
+    when the one before ends and lasts its nominal ``Gait.step_duration`` until
+    :meth:`set_duration` says otherwise. Before the walk, and in the paper's fixed-period mode
+    (no clock at all), the phase is ``Gait.phase``'s.
+
+    ``phase`` must be called with non-decreasing times (once per control tick)."""
+
+    def __init__(self, gait: Gait) -> None:
+        self.gait = gait
+        self.index = -1  # the current step (-1: not walking yet)
+        self.start = 0.0  # [s] when it began
+        self.duration = 0.0  # [s] how long it lasts
+
+    def phase(self, time: float) -> Phase:
+        gait = self.gait
+        if time < gait.walk_start:
+            return gait.phase(time)
+        if self.index < 0:
+            self.index, self.start, self.duration = 0, gait.walk_start, gait.step_duration(0)
+        while time >= self.start + self.duration - 1e-9:  # the step is over: the next begins
+            self.start += self.duration
+            self.index += 1
+            self.duration = gait.step_duration(self.index)
+        in_step = time - self.start
+        stance = gait.first_stance if self.index % 2 == 0 else other(gait.first_stance)
+        return Phase(Mode.WALK, in_step, self.index, stance, self.duration - in_step)
+
+    def set_duration(self, duration: float) -> None:
+        """The current step now lasts ``duration`` [s] from its start."""
+        self.duration = duration

@@ -175,11 +175,29 @@ class FootstepWeights:
 
 
 @dataclass(frozen=True)
+class StepTimingParams:
+    """``controller.mpc.step_timing``: the current step's duration chosen every tick from the
+    DCM (``control.step_timing``, after Khadiv et al. 2020; not in the paper). Off: the paper's
+    fixed period T."""
+
+    enabled: bool = param(False, "", "adapt the current step's duration; false: the paper's fixed period T")
+    min_fraction: float = param(0.6, "", "shortest step, as a fraction of its nominal duration", gt=0.0, le=1.0)
+    max_fraction: float = param(1.4, "", "longest step, as a fraction of its nominal duration", ge=1.0, le=3.0)
+    step_weight: float = param(1.0, "1/m^2", "next footstep to the nominal one", ge=0.0)
+    timing_weight: float = param(5.0, "", "tau = exp(omega T) to its nominal value", gt=0.0)
+    offset_weight: float = param(1000.0, "1/m^2", "DCM offset at touchdown to the periodic gait's", ge=0.0)
+    min_remaining: float = param(
+        0.12, "s", "a step is never made to end sooner than this from now (the swing must land)", ge=0.0, le=1.0
+    )
+
+
+@dataclass(frozen=True)
 class MpcParams:
     """``controller.mpc``."""
 
     weights: FootstepWeights = param(FootstepWeights(), "", "cost weights")
     limits: FootstepLimits = param(FootstepLimits(), "", "kinematic reach")
+    step_timing: StepTimingParams = param(StepTimingParams(), "", "step timing adaptation (off: the paper)")
     solver: QPSolver = param("osqp", "", "the footstep QP's solver: osqp (ADMM) or daqp (dual active set)")
     # rho and its adaptation left at OSQP's defaults; polished, so the footsteps are the exact
     # optimum (benchmarks/bench_qp.py: within 1e-13 m of an exact reference) and not ADMM's
@@ -237,7 +255,7 @@ class WbcParams:
     com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
     solver: QPSolver = param("osqp", "", "solver of the exact and the soft QP: osqp (ADMM) or daqp (dual active set)")
     qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the soft QP")
-    backup_solver: Literal["daqp", "none"] = param(
+    backup_solver: Literal["daqp", "osqp", "none"] = param(
         "daqp",
         "",
         "when the solver neither solves a QP nor certifies it infeasible (iterations run out), this one "

@@ -22,10 +22,11 @@ import numpy as np
 from walkctl.constants import GRAVITY
 from walkctl.control.commands import CommandSchedule
 from walkctl.control.footsteps import FootstepMPC, TurningFootstepMPC
-from walkctl.control.gait import Gait, Mode, other
+from walkctl.control.gait import Gait, Mode, StepClock, other
 from walkctl.control.lipm import acceleration as lipm_acceleration
 from walkctl.control.params import ControllerParams
 from walkctl.control.regulators import SpeedRegulator, orientation_pd, position_pd, yaw_rotation
+from walkctl.control.step_timing import StepTimer
 from walkctl.control.swing import SwingArc, minimum_jerk
 from walkctl.control.types import ControlOutput, StepPhase
 from walkctl.control.walking.ground import Footprint, GroundEstimator, plane_heights
@@ -50,9 +51,26 @@ class _Step:
     com_at_start: np.ndarray = field(default_factory=lambda: np.zeros(2))
     start_time: float = 0.0
     landed_early: bool = False
+    # step timing adaptation: the swing's own clock, (t0, tau0, rate) with tau = tau0 + rate (t - t0)
+    # [s] on the arc's nominal duration, so the arc ends when the re-timed step does; None: the
+    # step keeps its nominal duration and tau is the time in the step
+    swing_clock: tuple[float, float, float] | None = None
     # the stance sole's settled poses during this step: the stance foot's footprint for its
     # next swing
     stance_footprint: Footprint = field(default_factory=Footprint)
+
+    def swing_time(self, time_in_step: float) -> tuple[float, float]:
+        """(tau, d tau / dt): where the swing is on its arc, and how fast the arc is run."""
+        if self.swing_clock is None:
+            return time_in_step, 1.0
+        t0, tau0, rate = self.swing_clock
+        return min(tau0 + rate * (time_in_step - t0), self.arc.duration), rate
+
+    def retime(self, time_in_step: float, duration: float) -> None:
+        """The step now lasts ``duration`` [s]: the rest of the arc is run so that it ends then."""
+        tau, _ = self.swing_time(time_in_step)
+        rate = (self.arc.duration - tau) / max(duration - time_in_step, 1e-6)
+        self.swing_clock = (time_in_step, tau, rate)
 
 
 class WalkController:
@@ -61,6 +79,9 @@ class WalkController:
         self.gains = params.gains.walk
         timing = params.gains.gait
         self.gait = Gait(params.step_period, timing.settle, timing.shift, timing.first_stance)
+        # step timing adaptation (off: the paper's fixed period, ``Gait.phase`` alone)
+        self.timing = params.mpc.step_timing
+        self.clock = StepClock(self.gait) if self.timing.enabled else None
         # the command: constant (the paper: v_ref from the start, in the world frame, the old
         # arithmetic kept bit for bit), or a schedule, which may turn (v_ref in the heading frame)
         self.schedule = (
@@ -88,6 +109,11 @@ class WalkController:
             params.mpc.qp,
             params.mpc.solver,
             **extra,
+        )
+        self.timer = (
+            StepTimer(self.timing, params.mpc.limits, params.com_height, params.foot_separation)
+            if self.timing.enabled
+            else None
         )
         self.speed = SpeedRegulator(
             np.array(params.v_ref), params.gains.speed, position_feedback=params.position_feedback
@@ -219,30 +245,13 @@ class WalkController:
         if not self.turning:
             if self.schedule is not None:
                 self._v_command = self.speed.command
-            plan = self.mpc.plan(
-                state.position_com_in_world[:2],
-                state.velocity_com_in_world[:2],
-                step.stance_sole_in_world[:2],
-                remaining,
-                step.stance == "left",
-                self._v_command,
-                fixed_next=frozen,
-            )
         else:
-            command = self.speed.command  # heading frame
-            self._v_command = rotate_xy(self._heading_yaw, command)
-            plan, self._footstep_yaws = self.mpc.plan_turning(
-                state.position_com_in_world[:2],
-                state.velocity_com_in_world[:2],
-                step.stance_sole_in_world[:2],
-                yaw_of_rotation(state.transform_sole_to_world[step.stance].rotation),
-                remaining,
-                step.stance == "left",
-                command,
-                self._heading_yaw,
-                self._yaw_rate,
-                fixed_next=frozen,
-            )
+            self._v_command = rotate_xy(self._heading_yaw, self.speed.command)
+        if self.clock is not None and frozen is None and not step.landed_early:
+            remaining = self._adapt_timing(state, step, now, remaining)
+        plan, yaws = self._mpc_plan(state, step, remaining, frozen)
+        if yaws is not None:
+            self._footstep_yaws = yaws
         mpc_ms = (time.perf_counter() - t_mpc) * 1e3
         self._plan = plan
         heights = plane_heights(*self.ground.stance_plane(state, step.stance), plan.footsteps)
@@ -252,6 +261,60 @@ class WalkController:
         step.arc.target_in_world[:2] = plan.footsteps[0]
         step.arc.target_in_world[2] = heights[0] - g.landing_depth
         return np.column_stack([plan.footsteps, heights]), mpc_ms
+
+    def _mpc_plan(self, state: RobotState, step: _Step, remaining: float, frozen):
+        """The footstep plan for this state with ``remaining`` [s] left in the step: (plan, the
+        footsteps' yaws when turning, else None)."""
+        mpc = self.mpc
+        if not self.turning:
+            plan = mpc.plan(
+                state.position_com_in_world[:2],
+                state.velocity_com_in_world[:2],
+                step.stance_sole_in_world[:2],
+                remaining,
+                step.stance == "left",
+                self._v_command,
+                fixed_next=frozen,
+            )
+            return plan, None
+        return mpc.plan_turning(
+            state.position_com_in_world[:2],
+            state.velocity_com_in_world[:2],
+            step.stance_sole_in_world[:2],
+            yaw_of_rotation(state.transform_sole_to_world[step.stance].rotation),
+            remaining,
+            step.stance == "left",
+            self.speed.command,  # heading frame
+            self._heading_yaw,
+            self._yaw_rate,
+            fixed_next=frozen,
+        )
+
+    def _adapt_timing(self, state: RobotState, step: _Step, now: float, remaining: float) -> float:
+        """Step timing adaptation (``controller.mpc.step_timing``, ``control.step_timing``): this
+        step's duration from the DCM now; the swing arc is re-timed to end with it. Returns the
+        time left in the step [s]."""
+        clock = self.clock
+        elapsed = now - clock.start
+        if remaining < self.timing.min_remaining:  # too close to touchdown: the timing is kept
+            return remaining
+        heading = self._heading_yaw if self.turning else yaw_of_rotation(self._heading)
+        command = self.speed.command if self.turning else rotate_xy(-heading, self._v_command)
+        com, com_velocity = state.position_com_in_world[:2], state.velocity_com_in_world[:2]
+        duration = self.timer.duration(
+            com + com_velocity / self.timer.omega,
+            step.stance_sole_in_world[:2],
+            heading,
+            elapsed,
+            self.gait.step_duration(clock.index),
+            step.stance == "right",
+            command,
+        )
+        if duration is None or duration == clock.duration:
+            return remaining
+        clock.set_duration(duration)
+        step.retime(elapsed, duration)
+        return duration - elapsed
 
     def _single_support(self, state: RobotState, step: _Step, time_in_step: float) -> WbcRequest:
         g, p = self.gains, self.params
@@ -263,8 +326,13 @@ class WalkController:
             g.com_height, state.position_com_in_world[2:], state.velocity_com_in_world[2:], np.array([z_target])
         )
         com = np.array([com_xy[0], com_xy[1], com_z[0]])
-        reference = step.arc.reference(time_in_step)
-        if not step.landed_early and self.swing.has_landed(state, swing, step.arc, time_in_step, reference[0][2]):
+        # the swing's place on its arc (re-timed steps run the arc faster or slower)
+        tau, rate = step.swing_time(time_in_step)
+        reference = step.arc.reference(tau)
+        if rate != 1.0:
+            position, velocity, acceleration = reference
+            reference = (position, velocity * rate, acceleration * rate**2)
+        if not step.landed_early and self.swing.has_landed(state, swing, step.arc, tau, reference[0][2]):
             step.landed_early = True  # a contact from now to the scheduled switch
         if step.landed_early:
             return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
@@ -273,7 +341,7 @@ class WalkController:
             state,
             swing,
             step.arc,
-            time_in_step,
+            tau,
             reference,
             step.rotation_swing_at_liftoff,
             landing_rotation(yaw_matrix(float(self._footstep_yaws[0])) if self.turning else self._heading, normal),
@@ -288,7 +356,7 @@ class WalkController:
         self.ticks += 1
         q, v = state_from_observation(obs)
         state = self.model.update(q, v)
-        phase = self.gait.phase(now)
+        phase = self.gait.phase(now) if self.clock is None else self.clock.phase(now)
         if self.schedule is not None and phase.mode is Mode.WALK:  # this tick's command, once
             self._scheduled_v_ref, rate = self.schedule.at(now)
             if self.turning:  # the commanded heading turns at the scheduled rate
