@@ -55,7 +55,7 @@ class StepTimer:
         pattern = sp.csc_matrix(A)  # every entry stays stored: the placeholders are nonzero here
         self._a_rows, self._a_cols = pattern.indices, np.repeat(np.arange(5), np.diff(pattern.indptr))
         self._problem: DAQPProblem | None = None
-        self._settings = QPSettings(warm_start=True)
+        self._settings = QPSettings()  # DAQP reads only warm_start: each solve starts from the last working set
 
     def duration(
         self,
@@ -86,11 +86,16 @@ class StepTimer:
         offset = np.array(
             [v[0] * nominal / (e_nom - 1.0), v[1] * nominal / (e_nom - 1.0) - side * self.d / (1.0 + e_nom)]
         )
-        w = p
         # in the frame of u0 (heading axes): u' = u - u0, so the DCM rows read u' + b - growth tau = 0
         q = -2.0 * np.array(
-            [w.step_weight * step[0], w.step_weight * step[1], w.timing_weight * e_nom, 0.0, 0.0]
-        ) - 2.0 * w.offset_weight * np.array([0.0, 0.0, 0.0, offset[0], offset[1]])
+            [
+                p.step_weight * step[0],
+                p.step_weight * step[1],
+                p.timing_weight * e_nom,
+                p.offset_weight * offset[0],
+                p.offset_weight * offset[1],
+            ]
+        )
         lower = np.array([0.0, 0.0, -lim.backward, 0.0, math.exp(omega * lo)])
         upper = np.array([0.0, 0.0, lim.forward, 0.0, math.exp(omega * hi)])
         if next_is_left:

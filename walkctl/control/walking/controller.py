@@ -265,9 +265,8 @@ class WalkController:
     def _mpc_plan(self, state: RobotState, step: _Step, remaining: float, frozen):
         """The footstep plan for this state with ``remaining`` [s] left in the step: (plan, the
         footsteps' yaws when turning, else None)."""
-        mpc = self.mpc
         if not self.turning:
-            plan = mpc.plan(
+            plan = self.mpc.plan(
                 state.position_com_in_world[:2],
                 state.velocity_com_in_world[:2],
                 step.stance_sole_in_world[:2],
@@ -277,7 +276,7 @@ class WalkController:
                 fixed_next=frozen,
             )
             return plan, None
-        return mpc.plan_turning(
+        return self.mpc.plan_turning(
             state.position_com_in_world[:2],
             state.velocity_com_in_world[:2],
             step.stance_sole_in_world[:2],
@@ -294,11 +293,11 @@ class WalkController:
         """Step timing adaptation (``controller.mpc.step_timing``, ``control.step_timing``): this
         step's duration from the DCM now; the swing arc is re-timed to end with it. Returns the
         time left in the step [s]."""
-        clock = self.clock
-        elapsed = now - clock.start
         if remaining < self.timing.min_remaining:  # too close to touchdown: the timing is kept
             return remaining
-        heading = self._heading_yaw if self.turning else yaw_of_rotation(self._heading)
+        clock = self.clock
+        elapsed = now - clock.start
+        heading = self._heading_yaw  # the commanded heading (constant on a straight walk)
         command = self.speed.command if self.turning else rotate_xy(-heading, self._v_command)
         com, com_velocity = state.position_com_in_world[:2], state.velocity_com_in_world[:2]
         duration = self.timer.duration(
