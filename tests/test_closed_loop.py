@@ -201,3 +201,30 @@ def test_step_timing_adaptation_steps_sooner_and_survives_a_push_the_fixed_perio
         assert not session.fell, session.summary()["fall_reason"]
     done = [durations[i] for i in sorted(durations)[:-1]]  # the last step is unfinished
     assert min(done) < 0.45 and all(0.3 - 1e-9 <= d <= 0.7 + 1e-9 for d in done), done
+
+
+@pytest.mark.slow
+def test_a_known_latency_predicted_over_is_tolerated_where_the_paper_s_controller_falls() -> None:
+    """Stepping in place with 20 ms of delay (twice the paper's 10.7 ms): the controller reading
+    its observations as they come falls within 3 s; predicting them over the 20 ms with its own
+    commanded accelerations (``controller.state_filter.latency``), it steps on."""
+    delayed = ("perturbations.delay=0.02",)
+    plain = _run("delay", *delayed, duration=4.0)
+    assert plain["fell"] and plain["fall_time"] < 3.0, "the delay no longer topples the plain controller"
+    predicted = _run("delay", *delayed, "controller.state_filter.latency=0.02", duration=4.0)
+    assert not predicted["fell"], predicted["fall_reason"]
+    assert predicted["steps_taken"] >= 4 and predicted["qp_failures"] == 0
+    assert predicted["max_torque_ratio"] <= 1.0
+
+
+@pytest.mark.slow
+def test_settle_mean_references_survive_a_start_that_one_noisy_reading_topples() -> None:
+    """Stepping in place with 2.875 deg of position noise (seed 2): with the standing references
+    of the first tick (one raw reading) the legs chatter from the start and the robot falls in
+    the weight shift; with their mean over the settle phase it steps on."""
+    noisy = ("perturbations.noise.position_deg=2.875", "seed=2")
+    first = _run("stepping", *noisy, duration=3.0)
+    assert first["fell"] and first["fall_time"] < 2.0, "the first reading no longer topples the robot"
+    averaged = _run("stepping", *noisy, "controller.gains.gait.references=settle_mean", duration=4.0)
+    assert not averaged["fell"], averaged["fall_reason"]
+    assert averaged["steps_taken"] >= 4 and averaged["qp_failures"] == 0

@@ -151,6 +151,22 @@ def test_suite_rows_apply_lists_and_coefficients() -> None:
     assert all(r.paper is not None for r in suite.rows)
 
 
+def test_the_options_suite_sets_each_row_s_option() -> None:
+    """experiments/tolerance_options.yaml: each row its option, the rest as in tolerance.yaml."""
+    rows = {r.name: r for r in load_suite(EXPERIMENTS / "tolerance_options.yaml").rows}
+    noise = rows["position noise, settle-mean references [deg]"].experiment_at(3.0, 1)
+    assert noise.controller.gains.gait.references == "settle_mean" and noise.duration == 30.0
+    known = rows["delay, latency known [s]"].experiment_at(0.04, 0)
+    assert known.perturbations.delay == 0.04 and known.controller.state_filter.latency == 0.04
+    assumed = rows["delay, latency assumed 20 ms [s]"].experiment_at(0.04, 0)
+    assert assumed.perturbations.delay == 0.04 and assumed.controller.state_filter.latency == 0.02
+    push = rows["walking push left, step timing [N]"].experiment_at(80.0, 0)
+    assert push.controller.mpc.step_timing.enabled and push.perturbations.pushes[0].force[1] == 80.0
+    plain = {r.name: r for r in load_suite(EXPERIMENTS / "tolerance.yaml").rows}
+    assert plain["delay [s]"].experiment_at(0.04, 0).controller.state_filter.latency == 0.0
+    assert plain["position noise [deg]"].experiment_at(3.0, 1).controller.gains.gait.references == "first"
+
+
 def test_command_line_sets_apply_to_every_suite_row_and_win() -> None:
     suite = load_suite(EXPERIMENTS / "tolerance.yaml", ["world.engine=mujoco", "duration=3"])
     for row in suite.rows:

@@ -7,7 +7,7 @@ builds them from a validated experiment) and picks the controller for ``params.m
 
 from __future__ import annotations
 
-from walkctl.control.estimator import FilteredController, StateFilter
+from walkctl.control.estimator import FilteredController, StateFilter, StatePredictor
 from walkctl.control.params import ControllerParams
 from walkctl.control.stand import StandController
 from walkctl.control.types import Controller, ControlOutput
@@ -20,11 +20,15 @@ __all__ = ["ControlOutput", "Controller", "build_controller"]
 
 def build_controller(model: RobotModel, params: ControllerParams, friction: float, timestep: float = 0.001):
     """The controller for ``params.mode``: ``stand`` (double-support balance) or ``walk``,
-    reading its observations through the state filter (``params.state_filter``)."""
+    reading its observations through the state filter and its prediction over a known latency
+    (``params.state_filter``)."""
     wbc = WholeBodyController(model, friction, params.wbc)
     if params.mode == "stand":
         inner = StandController(model, wbc, params.gains.stand)
     else:
         inner = WalkController(model, wbc, params, timestep)
     state_filter = StateFilter(params.state_filter, timestep)
+    predictor = StatePredictor(model.model, params.state_filter.latency, timestep)
+    if predictor.enabled:
+        return FilteredController(inner, state_filter, predictor)
     return FilteredController(inner, state_filter) if state_filter.enabled else inner

@@ -14,15 +14,24 @@ position and linear velocity pass through (the experiment's noise is on joint st
 IMU, as the paper's). Not in the paper, which used the readings as they came; measured
 without and with this filter in docs/controller.md. ``tau_q = tau_v = 0`` passes every
 reading through unchanged.
+
+``latency`` > 0 adds a prediction after the filter (:class:`StatePredictor`): the estimate,
+``latency`` old, is integrated forward over it with the whole-body QP's accelerations of the
+last ``latency`` ticks, the motion the controller's own torques were computed to produce. A
+latency the controller knows (a robot's timestamps give it) is then mostly undone; the error
+left is the gap between the commanded and the real accelerations over that time.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import replace
 
 import numpy as np
+import pinocchio as pin
 
 from walkctl.control.params import FilterConfig
+from walkctl.robot.model import rotation_from_quaternion_xyzw, state_from_observation
 from walkctl.robot.rotations import (
     quat_conjugate_xyzw,
     quat_from_rotation_vector,
@@ -72,14 +81,58 @@ class StateFilter:
         )
 
 
-class FilteredController:
-    """A controller that reads its observations through a :class:`StateFilter`."""
+class StatePredictor:
+    """An observation ``latency`` old, predicted to now with the QP accelerations commanded since.
 
-    def __init__(self, inner, state_filter: StateFilter) -> None:
-        self.inner, self.filter = inner, state_filter
+    :meth:`record` takes each tick's commanded ``qdd`` (Pinocchio v order); :meth:`__call__`
+    integrates the observation's (q, v) over the last ``round(latency / timestep)`` of them,
+    oldest first (semi-implicit Euler on the configuration manifold, ``pinocchio.integrate``),
+    and returns it as an observation again (same fields, same frames).
+    """
+
+    def __init__(self, model: pin.Model, latency: float, timestep: float) -> None:
+        self.model, self.dt = model, timestep
+        self.ticks = int(round(latency / timestep))
+        self._qdd: deque[np.ndarray] = deque(maxlen=max(self.ticks, 1))
+        self.enabled = self.ticks > 0
+
+    def record(self, qdd: np.ndarray | None) -> None:
+        if qdd is not None:
+            self._qdd.append(qdd)
+
+    def __call__(self, obs: Observation) -> Observation:
+        if not self.enabled or not self._qdd:
+            return obs
+        q, v = state_from_observation(obs)
+        dt = self.dt
+        for qdd in self._qdd:
+            v = v + dt * qdd
+            q = pin.integrate(self.model, q, dt * v)
+        rotation_base_to_world = rotation_from_quaternion_xyzw(q[3:7])
+        return replace(
+            obs,
+            joint_positions=q[7:],
+            joint_velocities=v[6:],
+            position_base_in_world=q[:3],
+            quaternion_base_in_world_xyzw=q[3:7],
+            linear_velocity_base_in_world=rotation_base_to_world @ v[:3],
+            angular_velocity_base_in_world=rotation_base_to_world @ v[3:6],
+        )
+
+
+class FilteredController:
+    """A controller that reads its observations through a :class:`StateFilter` and, when it has
+    one, a :class:`StatePredictor` (fed with the controller's own commanded accelerations)."""
+
+    def __init__(self, inner, state_filter: StateFilter, predictor: StatePredictor | None = None) -> None:
+        self.inner, self.filter, self.predictor = inner, state_filter, predictor
 
     def compute(self, obs: Observation):
-        return self.inner.compute(self.filter(obs))
+        if self.predictor is None:
+            return self.inner.compute(self.filter(obs))
+        output = self.inner.compute(self.predictor(self.filter(obs)))
+        self.predictor.record(output.joint_accelerations)
+        return output
 
     def __getattr__(self, name: str):  # gains, wbc, mpc, ... of the wrapped controller
         return getattr(self.inner, name)

@@ -101,6 +101,9 @@ class GaitTiming:
     settle: float = param(0.5, "s", "double support before the weight shift", ge=0.0, le=60.0)
     shift: float = param(1.0, "s", "weight shift onto the first stance foot", gt=0.0, le=10.0)
     first_stance: Literal["left", "right"] = param("left", "", "the first stance foot")
+    references: Literal["first", "settle_mean"] = param(
+        "first", "", "standing references (rest point, ground height, heading): first tick's, or mean over settle"
+    )
 
 
 @dataclass(frozen=True)
@@ -286,10 +289,14 @@ class WbcParams:
 
 @dataclass(frozen=True)
 class FilterConfig:
-    """``controller.state_filter``: the complementary filter's time constants (0 and 0: off)."""
+    """``controller.state_filter``: the complementary filter's time constants (0 and 0: off), and
+    the latency the estimate is predicted over (0: no prediction)."""
 
     position_tau: float = param(0.05, "s", "averaging of joint angles and IMU attitude", ge=0.0, le=1.0)
     velocity_tau: float = param(0.002, "s", "low-pass of joint velocities and IMU rates", ge=0.0, le=0.1)
+    latency: float = param(
+        0.0, "s", "known sensing delay: the estimate is predicted over it with the commanded qdd", ge=0.0, le=0.1
+    )
 
 
 @dataclass(frozen=True)

@@ -50,4 +50,5 @@ class StandController:
             qp_failed=not result.solved,
             qp_slack=result.slack if result.solved else None,
             qp_backup=result.backup,
+            joint_accelerations=result.joint_accelerations,
         )

@@ -32,6 +32,9 @@ class ControlOutput:
     # (stance feet's acceleration rows [m/s^2 or rad/s^2], joint-range rows [rad/s^2])
     qp_slack: tuple[float, float] | None = None
     qp_backup: bool = False  # the whole-body QP's answer came from its backup solver
+    # the whole-body QP's qdd (Pinocchio v order, the base's in its own frame, the upper body
+    # at 0) [m/s^2, rad/s^2]: what the controller expects its torques to do this tick
+    joint_accelerations: np.ndarray | None = None
     v_ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
     planned_footsteps_in_world: np.ndarray | None = None
     planned_footstep_yaws: np.ndarray | None = None  # (N,) [rad] turning walks: the plan's headings

@@ -14,6 +14,7 @@ The whole-body QP turns these task accelerations into torques.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -79,6 +80,7 @@ class WalkController:
         self.gains = params.gains.walk
         timing = params.gains.gait
         self.gait = Gait(params.step_period, timing.settle, timing.shift, timing.first_stance)
+        self._average_settle = timing.references == "settle_mean"
         # step timing adaptation (off: the paper's fixed period, ``Gait.phase`` alone)
         self.timing = params.mpc.step_timing
         self.clock = StepClock(self.gait) if self.timing.enabled else None
@@ -175,6 +177,22 @@ class WalkController:
         apex = self.params.foot_separation / 2 / np.cosh(self.params.step_period / (2 * tau))
         return np.array([self._stand_com[0], first[1] + inward * apex])
 
+    def _average_references(self, state: RobotState) -> None:
+        """``references: settle_mean``: the rest point, the ground height and the heading as the
+        means of their estimates over the settle phase so far, so that the sensor noise of one
+        reading does not set them for the whole walk (at the first tick the state filter's
+        estimate is one raw reading; docs/controller.md). The heading is averaged as the yaw
+        difference from the first tick's."""
+        soles = [self._sole(state, s) for s in SIDES]
+        yaw = math.remainder(yaw_of_rotation(yaw_rotation(state.rotation_base_to_world)) - self._first_yaw, math.tau)
+        self._reference_sum += np.array([*(soles[0][:2] + soles[1][:2]) / 2, (soles[0][2] + soles[1][2]) / 2, yaw])
+        self._reference_count += 1
+        mean = self._reference_sum / self._reference_count
+        self._stand_com = mean[:2]
+        self._ground_z = float(mean[2])
+        self._heading_yaw = float(self._first_yaw + mean[3])
+        self._heading = yaw_matrix(self._heading_yaw)
+
     def _standing(self, state: RobotState, mode: Mode, time_in_mode: float) -> WbcRequest:
         if self._stand_com is None:
             soles = [self._sole(state, s) for s in SIDES]
@@ -182,6 +200,10 @@ class WalkController:
             self._ground_z = float((soles[0][2] + soles[1][2]) / 2)
             self._heading = yaw_rotation(state.rotation_base_to_world)
             self._heading_yaw = yaw_of_rotation(self._heading)
+            self._first_yaw = self._heading_yaw
+            self._reference_sum, self._reference_count = np.array([*self._stand_com, self._ground_z, 0.0]), 1
+        elif mode is Mode.STAND and self._average_settle:
+            self._average_references(state)
         target = self._stand_com
         if mode is Mode.SHIFT:  # to the LIPM apex over the first stance foot
             s = min(time_in_mode / self.gait.shift, 1.0)
@@ -388,6 +410,7 @@ class WalkController:
             qp_failed=not result.solved,
             qp_slack=result.slack if result.solved else None,
             qp_backup=result.backup,
+            joint_accelerations=result.joint_accelerations,
             v_ref=self._v_command.copy(),
             planned_footsteps_in_world=planned,
             swing_arc=self._step.arc if self._step is not None else None,

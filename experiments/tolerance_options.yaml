@@ -1,0 +1,47 @@
+# The suite's rows that stay below twice the paper with the paper's controller
+# (experiments/tolerance.yaml), each with the controller option that raises it (none of them
+# in the paper, each off by default; docs/controller.md, docs/results.md):
+#   walkctl sweep experiments/tolerance_options.yaml --jobs 2
+# Same experiments, ranges and 3 seeds per value as the rows of tolerance.yaml they shadow.
+name: tolerance_options
+experiment: experiments/stepping.yaml
+seeds: 3
+set: {duration: 30.0}
+rows:
+  # Table I, position noise: the standing references averaged over the settle phase
+  - name: "position noise, settle-mean references [deg]"
+    set: {controller.gains.gait.references: settle_mean}
+    param: perturbations.noise.position_deg
+    low: 0
+    high: 8
+    tolerance: 0.2
+    paper: 1.8
+  # Sec. IV-B, delay: the controller knows its latency and predicts its state over it
+  - name: "delay, latency known [s]"
+    experiment: experiments/delay.yaml
+    param: {perturbations.delay: 1, controller.state_filter.latency: 1}
+    low: 0
+    high: 0.1
+    tolerance: 0.002
+    paper: 0.0107
+  # the same, the controller believing 20 ms whatever the delay is
+  - name: "delay, latency assumed 20 ms [s]"
+    experiment: experiments/delay.yaml
+    set: {controller.state_filter.latency: 0.02}
+    param: perturbations.delay
+    low: 0
+    high: 0.1
+    tolerance: 0.002
+    paper: 0.0107
+  # Fig. 4, walking push: step timing adaptation
+  - name: "walking push left, step timing [N]"
+    experiment: experiments/push.yaml
+    set:
+      duration: 40.0
+      controller.mpc.step_timing.enabled: true
+      perturbations.pushes: [{start: 30.0, duration: 0.5, force: [0.0, 40.0, 0.0], link: pelvis}]
+    param: perturbations.pushes.0.force.1
+    low: 0
+    high: 400
+    tolerance: 5
+    paper: 40
