@@ -2,7 +2,8 @@
 # (experiments/tolerance.yaml), each with the controller option that raises it (none of them
 # in the paper, each off by default; docs/controller.md, docs/results.md):
 #   walkctl sweep experiments/tolerance_options.yaml --jobs 2
-# Same experiments, ranges and 3 seeds per value as the rows of tolerance.yaml they shadow.
+# Same experiments, ranges and 3 seeds per value as the rows of tolerance.yaml they shadow,
+# but for the delay rows: 0-0.1 s to 0.002 s (tolerance.yaml: 0-0.05 s to 0.001 s).
 name: tolerance_options
 experiment: experiments/stepping.yaml
 seeds: 3

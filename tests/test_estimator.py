@@ -3,13 +3,16 @@ predictor brings an old observation up to date with the commanded accelerations.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from walkctl.control.controller import build_controller
-from walkctl.control.estimator import FilterConfig, StateFilter, StatePredictor
+from walkctl.control.estimator import FilterConfig, FilteredController, StateFilter, StatePredictor
 from walkctl.control.params import ControllerParams, GainParams, GaitTiming
+from walkctl.control.types import ControlOutput
 from walkctl.robot.model import rotation_from_quaternion_xyzw
 from walkctl.robot.rotations import (
     quat_conjugate_xyzw,
@@ -19,6 +22,7 @@ from walkctl.robot.rotations import (
     yaw_of_rotation,
 )
 from walkctl.robot.state import Observation
+from walkctl.sim.perturbations import DelayLine
 
 DT = 0.001
 
@@ -93,32 +97,62 @@ def test_start_up_is_the_running_mean() -> None:
     assert np.allclose(out.joint_positions, np.mean(readings, axis=0))
 
 
+def _tri(n: int) -> float:
+    """sum_{k=1..n} k: semi-implicit Euler's weight of a constant acceleration after n steps."""
+    return n * (n + 1) / 2
+
+
 def test_the_predictor_integrates_the_commanded_accelerations_on_the_real_model(model) -> None:
-    """An observation 20 ms old, joints accelerating at a constant rate and the base turning at a
-    constant body twist: the prediction is the closed-form state 20 ms later (to Euler's O(dt))."""
-    latency, ticks = 0.02, 20
+    """An observation 20 ms old; joints and the base's linear velocity accelerating at constant
+    rates (base frame, the base not turning): the prediction is semi-implicit Euler's exact
+    discrete state 20 ticks later, q0 + N dt v0 + dt^2 a N (N + 1) / 2, the base's displacement
+    rotated by its (constant) orientation into the world."""
+    latency, n = 0.02, 20
     predictor = StatePredictor(model.model, latency, DT)
-    assert predictor.enabled and predictor.ticks == ticks
+    assert predictor.enabled and predictor.ticks == n
     q0 = model.standing_configuration()
     q0[2] += 1.0
+    q0[3:7] = quat_from_rotation_vector(np.array([0.2, -0.1, 0.7]))  # a tilted, turned base
+    rotation0 = rotation_from_quaternion_xyzw(q0[3:7])
     nj = len(model.joint_names)
     v_joints, a_joints = np.linspace(-1.0, 1.0, nj), np.linspace(2.0, -2.0, nj)
-    twist_base = np.array([0.3, -0.2, 0.1, 0.4, -0.5, 0.6])  # [m/s, rad/s] in the base frame
-    qdd = np.concatenate([np.zeros(6), a_joints])
-    obs0 = _obs_of(model, q0, np.concatenate([twist_base, v_joints]))
-    for _ in range(ticks):
+    v_base, a_base = np.array([0.3, -0.2, 0.1]), np.array([1.5, 0.5, -2.0])  # base frame
+    qdd = np.concatenate([a_base, np.zeros(3), a_joints])
+    obs0 = _obs_of(model, q0, np.concatenate([v_base, np.zeros(3), v_joints]))
+    for _ in range(n):
         predictor.record(qdd)
     predicted = predictor(obs0)
 
-    expected_joints = q0[7:] + v_joints * latency + 0.5 * a_joints * latency**2
-    assert np.allclose(predicted.joint_positions, expected_joints, atol=ticks * DT * DT * 2.0)
-    assert np.allclose(predicted.joint_velocities, v_joints + a_joints * latency, atol=1e-12)
-    pose = pin.XYZQUATToSE3(q0[:7]) * pin.exp6(pin.Motion(twist_base * latency))
-    assert np.allclose(predicted.position_base_in_world, pose.translation, atol=1e-9)
-    rotation = rotation_from_quaternion_xyzw(np.asarray(predicted.quaternion_base_in_world_xyzw))
-    assert np.allclose(rotation, pose.rotation, atol=1e-9)
-    assert np.allclose(predicted.angular_velocity_base_in_world, pose.rotation @ twist_base[3:], atol=1e-9)
-    assert np.allclose(predicted.linear_velocity_base_in_world, pose.rotation @ twist_base[:3], atol=1e-9)
+    expected_joints = q0[7:] + n * DT * v_joints + DT**2 * a_joints * _tri(n)
+    assert np.allclose(predicted.joint_positions, expected_joints, rtol=0, atol=1e-12)
+    assert np.allclose(predicted.joint_velocities, v_joints + n * DT * a_joints, rtol=0, atol=1e-12)
+    displacement_base = n * DT * v_base + DT**2 * a_base * _tri(n)
+    assert np.allclose(predicted.position_base_in_world, q0[:3] + rotation0 @ displacement_base, rtol=0, atol=1e-12)
+    assert np.allclose(rotation_from_quaternion_xyzw(predicted.quaternion_base_in_world_xyzw), rotation0, atol=1e-12)
+    expected_velocity = rotation0 @ (v_base + n * DT * a_base)  # world frame, as observed
+    assert np.allclose(predicted.linear_velocity_base_in_world, expected_velocity, rtol=0, atol=1e-12)
+    assert np.allclose(predicted.angular_velocity_base_in_world, 0.0, atol=1e-12)
+
+
+def test_the_predictor_turns_the_base_with_its_angular_acceleration(model) -> None:
+    """The base spinning up about one fixed body axis (angular velocity and acceleration along
+    it): after N ticks it has turned by N dt w0 + dt^2 alpha N (N + 1) / 2 about that axis, and
+    its world angular velocity is along the axis rotated into the world."""
+    n = 15
+    predictor = StatePredictor(model.model, n * DT, DT)
+    q0 = model.standing_configuration()
+    axis = np.array([0.3, -0.4, 0.866])
+    axis /= np.linalg.norm(axis)
+    w0, alpha = 0.8, -3.0  # [rad/s], [rad/s^2] about the axis
+    obs0 = _obs_of(model, q0, np.concatenate([np.zeros(3), w0 * axis, np.zeros(model.nv - 6)]))
+    for _ in range(n):
+        predictor.record(np.concatenate([np.zeros(3), alpha * axis, np.zeros(model.nv - 6)]))
+    predicted = predictor(obs0)
+    angle = n * DT * w0 + DT**2 * alpha * _tri(n)
+    expected = rotation_from_quaternion_xyzw(q0[3:7]) @ pin.exp3(angle * axis)
+    assert np.allclose(rotation_from_quaternion_xyzw(predicted.quaternion_base_in_world_xyzw), expected, atol=1e-12)
+    assert np.allclose(predicted.angular_velocity_base_in_world, expected @ ((w0 + n * DT * alpha) * axis), atol=1e-12)
+    assert np.allclose(predicted.position_base_in_world, q0[:3], atol=1e-12)  # the base origin stays
 
 
 def test_the_predictor_uses_only_the_last_latency_of_accelerations(model) -> None:
@@ -131,7 +165,43 @@ def test_the_predictor_uses_only_the_last_latency_of_accelerations(model) -> Non
         predictor.record(np.concatenate([np.zeros(6), np.full(nj, a)]))
     predicted = predictor(obs0)
     assert np.allclose(predicted.joint_velocities, 3 * DT * 1.0)
+    predictor.record(np.zeros(model.nv))  # an unanswered tick: the last answer's stands for it
+    assert np.allclose(predictor(obs0).joint_velocities, 3 * DT * 1.0)
     assert not StatePredictor(model.model, 0.0, DT).enabled
+
+
+class _Recorder:
+    """A controller that keeps what it is handed and commands constant joint accelerations."""
+
+    def __init__(self, model, a_joints: float) -> None:
+        self.seen: list[Observation] = []
+        self.qdd = np.concatenate([np.zeros(6), np.full(len(model.joint_names), a_joints)])
+        self.n_joints = len(model.joint_names)
+
+    def compute(self, obs: Observation) -> ControlOutput:
+        self.seen.append(obs)
+        return ControlOutput(torques=np.zeros(self.n_joints), joint_accelerations=self.qdd)
+
+
+def test_the_filtered_controller_predicts_over_the_delay_line_with_its_own_commands(model) -> None:
+    """The loop's wiring: observations through a 5-tick DelayLine, the controller's own
+    commands (2 rad/s^2 on every joint) recorded after each tick: once the line is full, what
+    the inner controller reads is the delayed reading brought up to now, i.e. the joints'
+    velocity 5 ticks of commands later (and nothing earlier than the line's start)."""
+    ticks, a = 5, 2.0
+    inner = _Recorder(model, a)
+    predictor = StatePredictor(model.model, ticks * DT, DT)
+    controller = FilteredController(inner, StateFilter(FilterConfig(0.0, 0.0), DT), predictor)
+    line = DelayLine(ticks)
+    q0 = model.standing_configuration()
+    for k in range(12):  # the true joints accelerate as commanded: v = a k dt
+        v = np.concatenate([np.zeros(6), np.full(len(model.joint_names), a * k * DT)])
+        controller.compute(line.push(_obs_of(model, q0, v)))
+    for k, seen in enumerate(inner.seen):
+        delayed = max(k - ticks, 0)  # the line repeats its first reading until it fills
+        commands = min(k, ticks)  # the commands recorded so far, at most the latency's
+        assert np.allclose(seen.joint_velocities, a * (delayed + commands) * DT, atol=1e-12), k
+    assert np.allclose(inner.seen[-1].joint_velocities, a * 11 * DT, atol=1e-12)  # = the truth now
 
 
 def _obs_of(model, q: np.ndarray, v: np.ndarray) -> Observation:
@@ -143,9 +213,10 @@ def _obs_of(model, q: np.ndarray, v: np.ndarray) -> Observation:
 
 @pytest.mark.parametrize("references", ["first", "settle_mean"])
 def test_standing_references_from_noisy_readings(model, references: str) -> None:
-    """2.9 deg of position noise on the IMU attitude, the robot standing still: with ``first``
-    the walk's heading is the first raw reading's yaw; with ``settle_mean`` it is the mean
-    over the settle phase, within 4 sigma / sqrt(ticks) of the true heading (0)."""
+    """2.875 deg of position noise on the IMU attitude, the robot standing still and turned to
+    3.1 rad (the noisy yaws straddle +-pi): with ``first`` the walk's heading is the first raw
+    reading's yaw; with ``settle_mean`` it is their mean over the settle phase (taken across
+    the wrap), within 4 sigma / sqrt(ticks) of the true heading."""
     sigma, ticks = np.radians(2.875), 400  # within the 0.5 s settle phase
     params = ControllerParams(
         yaw_rate=0.1,  # a turning walk reports its heading command (still 0 before walking)
@@ -154,6 +225,8 @@ def test_standing_references_from_noisy_readings(model, references: str) -> None
     )
     controller = build_controller(model, params, friction=1.0, timestep=DT)
     q0 = model.standing_configuration()
+    true_yaw = 3.1
+    q0[3:7] = quat_from_rotation_vector(np.array([0.0, 0.0, true_yaw]))
     rng = np.random.default_rng(3)
     yaws = []
     for _ in range(ticks):
@@ -161,9 +234,12 @@ def test_standing_references_from_noisy_readings(model, references: str) -> None
         out = controller.compute(_obs_of(model, np.concatenate([q0[:3], noisy, q0[7:]]), np.zeros(model.nv)))
         yaws.append(yaw_of_rotation(rotation_from_quaternion_xyzw(noisy)))
         assert out.heading_command is not None
+    assert min(yaws) < 0 < max(yaws)  # the readings wrap at +-pi
+    error = math.remainder(out.heading_command - true_yaw, math.tau)
     if references == "first":
         assert out.heading_command == pytest.approx(yaws[0], abs=1e-12)
-        assert abs(yaws[0]) > sigma / 4  # this seed's first reading is off: the test shows a difference
+        assert abs(error) > sigma / 4  # this seed's first reading is off: the test shows a difference
     else:
-        assert abs(out.heading_command - np.mean(yaws)) < 1e-9
-        assert abs(out.heading_command) < 4 * sigma / np.sqrt(ticks)
+        mean = yaws[0] + np.mean([math.remainder(y - yaws[0], math.tau) for y in yaws])
+        assert abs(math.remainder(out.heading_command - mean, math.tau)) < 1e-9
+        assert abs(error) < 4 * sigma / np.sqrt(ticks)

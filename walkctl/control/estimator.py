@@ -84,7 +84,9 @@ class StateFilter:
 class StatePredictor:
     """An observation ``latency`` old, predicted to now with the QP accelerations commanded since.
 
-    :meth:`record` takes each tick's commanded ``qdd`` (Pinocchio v order); :meth:`__call__`
+    :meth:`record` takes each tick's commanded ``qdd`` (Pinocchio v order; a tick the QP did not
+    answer, all zeros from the whole-body controller's last fallback, repeats the last answered
+    tick's, a better guess of the motion than none); :meth:`__call__`
     integrates the observation's (q, v) over the last ``round(latency / timestep)`` of them,
     oldest first (semi-implicit Euler on the configuration manifold, ``pinocchio.integrate``),
     and returns it as an observation again (same fields, same frames).
@@ -97,8 +99,11 @@ class StatePredictor:
         self.enabled = self.ticks > 0
 
     def record(self, qdd: np.ndarray | None) -> None:
-        if qdd is not None:
-            self._qdd.append(qdd)
+        if qdd is None:
+            return
+        if self._qdd and not qdd.any():
+            qdd = self._qdd[-1]
+        self._qdd.append(qdd)
 
     def __call__(self, obs: Observation) -> Observation:
         if not self.enabled or not self._qdd:
