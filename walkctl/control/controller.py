@@ -29,6 +29,6 @@ def build_controller(model: RobotModel, params: ControllerParams, friction: floa
         inner = WalkController(model, wbc, params, timestep)
     state_filter = StateFilter(params.state_filter, timestep)
     predictor = StatePredictor(model.model, params.state_filter.latency, timestep)
-    if predictor.enabled:
-        return FilteredController(inner, state_filter, predictor)
-    return FilteredController(inner, state_filter) if state_filter.enabled else inner
+    if not (state_filter.enabled or predictor.enabled):
+        return inner
+    return FilteredController(inner, state_filter, predictor if predictor.enabled else None)

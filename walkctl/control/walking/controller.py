@@ -177,15 +177,20 @@ class WalkController:
         apex = self.params.foot_separation / 2 / np.cosh(self.params.step_period / (2 * tau))
         return np.array([self._stand_com[0], first[1] + inward * apex])
 
+    def _reference_sample(self, state: RobotState, yaw_from_first: float) -> np.ndarray:
+        """This tick's estimate of the standing references: the soles' midpoint (x, y) and mean
+        height [m], and the heading's yaw from the first tick's [rad]."""
+        soles = [self._sole(state, s) for s in SIDES]
+        return np.array([*(soles[0][:2] + soles[1][:2]) / 2, (soles[0][2] + soles[1][2]) / 2, yaw_from_first])
+
     def _average_references(self, state: RobotState) -> None:
         """``references: settle_mean``: the rest point, the ground height and the heading as the
         means of their estimates over the settle phase so far, so that the sensor noise of one
         reading does not set them for the whole walk (at the first tick the state filter's
         estimate is one raw reading; docs/controller.md). The heading is averaged as the yaw
         difference from the first tick's."""
-        soles = [self._sole(state, s) for s in SIDES]
         yaw = math.remainder(yaw_of_rotation(yaw_rotation(state.rotation_base_to_world)) - self._first_yaw, math.tau)
-        self._reference_sum += np.array([*(soles[0][:2] + soles[1][:2]) / 2, (soles[0][2] + soles[1][2]) / 2, yaw])
+        self._reference_sum += self._reference_sample(state, yaw)
         self._reference_count += 1
         mean = self._reference_sum / self._reference_count
         self._stand_com = mean[:2]
@@ -195,13 +200,12 @@ class WalkController:
 
     def _standing(self, state: RobotState, mode: Mode, time_in_mode: float) -> WbcRequest:
         if self._stand_com is None:
-            soles = [self._sole(state, s) for s in SIDES]
-            self._stand_com = (soles[0][:2] + soles[1][:2]) / 2
-            self._ground_z = float((soles[0][2] + soles[1][2]) / 2)
+            self._reference_sum, self._reference_count = self._reference_sample(state, 0.0), 1
+            self._stand_com = self._reference_sum[:2].copy()
+            self._ground_z = float(self._reference_sum[2])
             self._heading = yaw_rotation(state.rotation_base_to_world)
             self._heading_yaw = yaw_of_rotation(self._heading)
             self._first_yaw = self._heading_yaw
-            self._reference_sum, self._reference_count = np.array([*self._stand_com, self._ground_z, 0.0]), 1
         elif mode is Mode.STAND and self._average_settle:
             self._average_references(state)
         target = self._stand_com
