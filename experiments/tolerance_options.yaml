@@ -17,6 +17,14 @@ rows:
     high: 8
     tolerance: 0.2
     paper: 1.8
+  # Table I, velocity noise: rates predicted with the commanded accelerations, averaged over 20 ms
+  - name: "velocity noise, predicted rates [deg/s]"
+    set: {controller.state_filter.rate_prediction: true, controller.state_filter.velocity_tau: 0.02}
+    param: perturbations.noise.velocity_deg_s
+    low: 0
+    high: 60
+    tolerance: 1
+    paper: 9.9
   # Sec. IV-B, delay: the controller knows its latency and predicts its state over it
   - name: "delay, latency known [s]"
     experiment: experiments/delay.yaml

@@ -204,6 +204,70 @@ def test_the_filtered_controller_predicts_over_the_delay_line_with_its_own_comma
     assert np.allclose(inner.seen[-1].joint_velocities, a * 11 * DT, atol=1e-12)  # = the truth now
 
 
+def test_rate_prediction_follows_the_commanded_motion_without_the_low_pass_lag() -> None:
+    """Joints accelerating as commanded (3 rad/s^2), readings noise-free: with the rates
+    predicted by the commands, a 20 ms rate low-pass tracks them exactly; without, it lags by
+    about ``a tau_v``. The base rate's prediction turns the commanded angular acceleration
+    (base frame) into the world frame."""
+    a, tau_v, n = 3.0, 0.02, 200
+    qdd = np.concatenate([np.zeros(6), np.full(3, a)])
+    quat0 = quat_from_rotation_vector(np.array([0.3, -0.2, 1.0]))
+    predicted, plain = (StateFilter(FilterConfig(0.05, tau_v, rate_prediction=p), DT) for p in (True, False))
+    for k in range(n):
+        v = np.full(3, a * k * DT)
+        obs = _obs(k * DT, v * 0.0, v, quat0, np.zeros(3))
+        out_predicted = predicted(obs, qdd if k else None)
+        out_plain = plain(obs)
+    assert np.allclose(out_predicted.joint_velocities, a * (n - 1) * DT, atol=1e-12)
+    assert np.all(a * (n - 1) * DT - out_plain.joint_velocities > 0.5 * a * tau_v)  # the lag
+
+    alpha_base = np.array([2.0, -1.0, 0.5])  # [rad/s^2] in the base frame
+    f = StateFilter(FilterConfig(0.05, tau_v, rate_prediction=True), DT)
+    f(_obs(0.0, np.zeros(3), np.zeros(3), quat0, np.zeros(3)))
+    omega1 = DT * (rotation_from_quaternion_xyzw(quat0) @ alpha_base)
+    out = f(_obs(DT, np.zeros(3), np.zeros(3), quat0, omega1), np.concatenate([np.zeros(3), alpha_base, np.zeros(3)]))
+    assert np.allclose(out.angular_velocity_base_in_world, omega1, atol=1e-15)
+
+
+class _SpyFilter(StateFilter):
+    """A pass-through filter that keeps the accelerations it is handed."""
+
+    def __init__(self) -> None:
+        super().__init__(FilterConfig(0.0, 0.0), DT)
+        self.handed: list[np.ndarray | None] = []
+
+    def __call__(self, obs: Observation, qdd: np.ndarray | None = None) -> Observation:
+        self.handed.append(qdd)
+        return obs
+
+
+def test_the_filter_is_handed_the_accelerations_of_the_tick_its_reading_comes_from(model) -> None:
+    """With a latency of 2 ticks the reading at tick k is tick k-2's state, reached by the
+    commands of tick k-3: the filter is handed those (nothing until 3 ticks were commanded),
+    and an unanswered tick's zeros are replaced by the last answer."""
+    n_joints = len(model.joint_names)
+
+    class Counting:
+        def __init__(self) -> None:
+            self.k = 0
+
+        def compute(self, obs: Observation) -> ControlOutput:
+            self.k += 1
+            qdd = np.full(6 + n_joints, float(self.k)) if self.k != 5 else np.zeros(6 + n_joints)
+            return ControlOutput(torques=np.zeros(n_joints), joint_accelerations=qdd)
+
+    spy = _SpyFilter()
+    lag = 2
+    controller = FilteredController(Counting(), spy, rate_prediction=True, lag=lag)
+    obs = _obs_of(model, model.standing_configuration(), np.zeros(model.nv))
+    for _ in range(9):
+        controller.compute(obs)
+    assert spy.handed[:3] == [None, None, None]
+    answered = [1, 2, 3, 4, 4, 6, 7, 8]  # tick 5 unanswered: tick 4's stands for it
+    for k in range(3, 9):
+        assert np.all(spy.handed[k] == answered[k - lag - 1]), k
+
+
 def _obs_of(model, q: np.ndarray, v: np.ndarray) -> Observation:
     rotation = rotation_from_quaternion_xyzw(q[3:7])
     return Observation(

@@ -31,4 +31,7 @@ def build_controller(model: RobotModel, params: ControllerParams, friction: floa
     predictor = StatePredictor(model.model, params.state_filter.latency, timestep)
     if not (state_filter.enabled or predictor.enabled):
         return inner
-    return FilteredController(inner, state_filter, predictor if predictor.enabled else None)
+    rate_prediction = params.state_filter.rate_prediction and state_filter.enabled
+    return FilteredController(
+        inner, state_filter, predictor if predictor.enabled else None, rate_prediction, predictor.ticks
+    )

@@ -15,6 +15,13 @@ IMU, as the paper's). Not in the paper, which used the readings as they came; me
 without and with this filter in docs/controller.md. ``tau_q = tau_v = 0`` passes every
 reading through unchanged.
 
+``rate_prediction`` predicts the rates with the whole-body QP's commanded accelerations
+before each correction (``v_pred = v_hat + dt qdd_cmd``, the base rate's part turned to the
+world frame), so a longer ``tau_v`` averages rate noise without lagging the motion the
+controller commands; only the gap between commanded and real accelerations (impacts, model
+error) is low-passed. The accelerations used are those of the tick the reading comes from
+(``latency`` ticks before the last, when a latency is set).
+
 ``latency`` > 0 adds a prediction after the filter (:class:`StatePredictor`): the estimate,
 ``latency`` old, is integrated forward over it with the whole-body QP's accelerations of the
 last ``latency`` ticks, the motion the controller's own torques were computed to produce. A
@@ -41,8 +48,38 @@ from walkctl.robot.rotations import (
 from walkctl.robot.state import Observation
 
 
+class AccelerationHistory:
+    """The last ``length`` ticks' commanded accelerations (Pinocchio v order), oldest first. A
+    tick the QP did not answer (all zeros from the whole-body controller's last fallback)
+    repeats the last answered tick's, a better guess of the motion than none."""
+
+    def __init__(self, length: int) -> None:
+        self._qdd: deque[np.ndarray] = deque(maxlen=max(length, 1))
+
+    def record(self, qdd: np.ndarray | None) -> None:
+        if qdd is None:
+            return
+        if self._qdd and not qdd.any():
+            qdd = self._qdd[-1]
+        self._qdd.append(qdd)
+
+    @property
+    def full(self) -> bool:
+        return len(self._qdd) == self._qdd.maxlen
+
+    def oldest(self) -> np.ndarray:
+        return self._qdd[0]
+
+    def __iter__(self):
+        return iter(self._qdd)
+
+    def __len__(self) -> int:
+        return len(self._qdd)
+
+
 class StateFilter:
-    """Observation in, filtered observation out (same fields, same frames)."""
+    """Observation in, filtered observation out (same fields, same frames). ``qdd``, with
+    ``rate_prediction``: the commanded accelerations over the step to this reading."""
 
     def __init__(self, config: FilterConfig, timestep: float) -> None:
         self.config, self.dt = config, timestep
@@ -51,7 +88,7 @@ class StateFilter:
         self.enabled = config.position_tau > 0 or config.velocity_tau > 0
         self._count = 0
 
-    def __call__(self, obs: Observation) -> Observation:
+    def __call__(self, obs: Observation, qdd: np.ndarray | None = None) -> Observation:
         if not self.enabled:
             return obs
         self._count += 1
@@ -63,6 +100,9 @@ class StateFilter:
             self.omega = np.array(obs.angular_velocity_base_in_world, float)
         else:
             b = self.beta
+            if qdd is not None:  # rate prediction: the commanded motion, then the correction
+                self.v += self.dt * qdd[6:]
+                self.omega += self.dt * (rotation_from_quaternion_xyzw(self.quat) @ qdd[3:6])
             self.v += b * (obs.joint_velocities - self.v)
             self.omega += b * (obs.angular_velocity_base_in_world - self.omega)
             a = max(self.alpha, 1.0 / self._count)
@@ -95,15 +135,11 @@ class StatePredictor:
     def __init__(self, model: pin.Model, latency: float, timestep: float) -> None:
         self.model, self.dt = model, timestep
         self.ticks = int(round(latency / timestep))
-        self._qdd: deque[np.ndarray] = deque(maxlen=max(self.ticks, 1))
+        self._qdd = AccelerationHistory(self.ticks)
         self.enabled = self.ticks > 0
 
     def record(self, qdd: np.ndarray | None) -> None:
-        if qdd is None:
-            return
-        if self._qdd and not qdd.any():
-            qdd = self._qdd[-1]
-        self._qdd.append(qdd)
+        self._qdd.record(qdd)
 
     def __call__(self, obs: Observation) -> Observation:
         if not self.enabled or not self._qdd:
@@ -127,16 +163,34 @@ class StatePredictor:
 
 class FilteredController:
     """A controller that reads its observations through a :class:`StateFilter` and, when it has
-    one, a :class:`StatePredictor` (fed with the controller's own commanded accelerations)."""
+    one, a :class:`StatePredictor`, both fed with the controller's own commanded accelerations
+    (the filter with ``rate_prediction``: those of the tick its reading comes from, ``lag``
+    ticks before the last)."""
 
-    def __init__(self, inner, state_filter: StateFilter, predictor: StatePredictor | None = None) -> None:
+    def __init__(
+        self,
+        inner,
+        state_filter: StateFilter,
+        predictor: StatePredictor | None = None,
+        rate_prediction: bool = False,
+        lag: int = 0,
+    ) -> None:
         self.inner, self.filter, self.predictor = inner, state_filter, predictor
+        self._history = AccelerationHistory(lag + 1) if rate_prediction else None
 
     def compute(self, obs: Observation):
-        if self.predictor is None:
-            return self.inner.compute(self.filter(obs))
-        output = self.inner.compute(self.predictor(self.filter(obs)))
-        self.predictor.record(output.joint_accelerations)
+        history = self._history
+        if history is None:
+            observed = self.filter(obs)
+        else:
+            observed = self.filter(obs, history.oldest() if history.full else None)
+        if self.predictor is not None:
+            observed = self.predictor(observed)
+        output = self.inner.compute(observed)
+        if self.predictor is not None:
+            self.predictor.record(output.joint_accelerations)
+        if history is not None:
+            history.record(output.joint_accelerations)
         return output
 
     def __getattr__(self, name: str):  # gains, wbc, mpc, ... of the wrapped controller

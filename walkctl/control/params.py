@@ -289,13 +289,17 @@ class WbcParams:
 
 @dataclass(frozen=True)
 class FilterConfig:
-    """``controller.state_filter``: the complementary filter's time constants (0 and 0: off), and
-    the latency the estimate is predicted over (0: no prediction)."""
+    """``controller.state_filter``: the complementary filter's time constants (0 and 0: off),
+    whether its rates are predicted with the commanded accelerations, and the latency the
+    estimate is predicted over (0: no prediction)."""
 
     position_tau: float = param(0.05, "s", "averaging of joint angles and IMU attitude", ge=0.0, le=1.0)
     velocity_tau: float = param(0.002, "s", "low-pass of joint velocities and IMU rates", ge=0.0, le=0.1)
     latency: float = param(
         0.0, "s", "known sensing delay: the estimate is predicted over it with the commanded qdd", ge=0.0, le=0.1
+    )
+    rate_prediction: bool = param(
+        False, "", "predict the rates with the commanded qdd before the velocity_tau correction"
     )
 
 
