@@ -4,11 +4,13 @@ predictor brings an old observation up to date with the commanded accelerations.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from walkctl.config import ConfigError, load_experiment
 from walkctl.control.controller import build_controller
 from walkctl.control.estimator import FilterConfig, FilteredController, StateFilter, StatePredictor
 from walkctl.control.params import ControllerParams, GainParams, GaitTiming
@@ -25,6 +27,7 @@ from walkctl.robot.state import Observation
 from walkctl.sim.perturbations import DelayLine
 
 DT = 0.001
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
 
 def _motion(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -205,10 +208,10 @@ def test_the_filtered_controller_predicts_over_the_delay_line_with_its_own_comma
 
 
 def test_rate_prediction_follows_the_commanded_motion_without_the_low_pass_lag() -> None:
-    """Joints accelerating as commanded (3 rad/s^2), readings noise-free: with the rates
-    predicted by the commands, a 20 ms rate low-pass tracks them exactly; without, it lags by
-    about ``a tau_v``. The base rate's prediction turns the commanded angular acceleration
-    (base frame) into the world frame."""
+    """Joints accelerating as commanded (3 rad/s^2), readings noise-free, both filters handed
+    the commands: with ``rate_prediction`` a 20 ms rate low-pass tracks them exactly; without,
+    it ignores them and lags by about ``a tau_v``. The base rate's prediction turns the
+    commanded angular acceleration (base frame) into the world frame."""
     a, tau_v, n = 3.0, 0.02, 200
     qdd = np.concatenate([np.zeros(6), np.full(3, a)])
     quat0 = quat_from_rotation_vector(np.array([0.3, -0.2, 1.0]))
@@ -217,7 +220,7 @@ def test_rate_prediction_follows_the_commanded_motion_without_the_low_pass_lag()
         v = np.full(3, a * k * DT)
         obs = _obs(k * DT, v * 0.0, v, quat0, np.zeros(3))
         out_predicted = predicted(obs, qdd if k else None)
-        out_plain = plain(obs)
+        out_plain = plain(obs, qdd if k else None)
     assert np.allclose(out_predicted.joint_velocities, a * (n - 1) * DT, atol=1e-12)
     assert np.all(a * (n - 1) * DT - out_plain.joint_velocities > 0.5 * a * tau_v)  # the lag
 
@@ -263,9 +266,25 @@ def test_the_filter_is_handed_the_accelerations_of_the_tick_its_reading_comes_fr
     for _ in range(9):
         controller.compute(obs)
     assert spy.handed[:3] == [None, None, None]
-    answered = [1, 2, 3, 4, 4, 6, 7, 8]  # tick 5 unanswered: tick 4's stands for it
+    answered = [1, 2, 3, 4, 4, 6]  # tick 5 unanswered: tick 4's stands for it
     for k in range(3, 9):
         assert np.all(spy.handed[k] == answered[k - lag - 1]), k
+
+
+def test_build_controller_hands_the_filter_the_reading_s_tick_and_rejects_an_unfiltered_rate(model) -> None:
+    """The option reaches the loop: the history is one tick longer than the known latency (5 ms
+    here), and ``rate_prediction`` without a rate low-pass to correct (``velocity_tau`` 0) is
+    an error in the experiment file, not a silent no-op."""
+    params = ControllerParams(state_filter=FilterConfig(0.05, 0.02, latency=0.005, rate_prediction=True))
+    controller = build_controller(model, params, friction=1.0)
+    assert isinstance(controller, FilteredController) and controller._history is not None
+    assert controller._history._qdd.maxlen == 6 and controller.predictor.ticks == 5
+    assert build_controller(model, ControllerParams(), friction=1.0)._history is None
+    with pytest.raises(ConfigError, match="rate_prediction"):
+        load_experiment(
+            EXPERIMENTS / "stepping.yaml",
+            ["controller.state_filter.rate_prediction=true", "controller.state_filter.velocity_tau=0"],
+        )
 
 
 def _obs_of(model, q: np.ndarray, v: np.ndarray) -> Observation:

@@ -200,7 +200,19 @@ def _leaf_rows(cls: type, prefix: str, default: Any) -> Iterator[tuple]:
             yield path, value, f.metadata.get("unit", ""), f.metadata.get("doc", ""), f.metadata.get("bounds", {})
 
 
-StateFilterConfig = _schema_of(control_params.FilterConfig)
+class StateFilterConfig(_schema_of(control_params.FilterConfig)):
+    __doc__ = control_params.FilterConfig.__doc__
+
+    @model_validator(mode="after")
+    def _rates_predicted_where_they_are_filtered(self) -> StateFilterConfig:
+        if self.rate_prediction and self.velocity_tau == 0.0:
+            raise ValueError(
+                "rate_prediction: the predicted rates are what the velocity_tau low-pass corrects; "
+                "with velocity_tau 0 the readings replace them (set velocity_tau > 0, e.g. 0.02)"
+            )
+        return self
+
+
 GainsConfig = _schema_of(control_params.GainParams)
 
 

@@ -78,8 +78,8 @@ class AccelerationHistory:
 
 
 class StateFilter:
-    """Observation in, filtered observation out (same fields, same frames). ``qdd``, with
-    ``rate_prediction``: the commanded accelerations over the step to this reading."""
+    """Observation in, filtered observation out (same fields, same frames). ``qdd``: the
+    commanded accelerations over the step to this reading, used with ``rate_prediction``."""
 
     def __init__(self, config: FilterConfig, timestep: float) -> None:
         self.config, self.dt = config, timestep
@@ -100,7 +100,7 @@ class StateFilter:
             self.omega = np.array(obs.angular_velocity_base_in_world, float)
         else:
             b = self.beta
-            if qdd is not None:  # rate prediction: the commanded motion, then the correction
+            if qdd is not None and self.config.rate_prediction:  # the commanded motion, then the correction
                 self.v += self.dt * qdd[6:]
                 self.omega += self.dt * (rotation_from_quaternion_xyzw(self.quat) @ qdd[3:6])
             self.v += b * (obs.joint_velocities - self.v)
