@@ -1,6 +1,7 @@
 # The suite's rows that stay below twice the paper with the paper's controller
 # (experiments/tolerance.yaml), each with the controller option that raises it (none of them
-# in the paper, each off by default; docs/controller.md, docs/results.md):
+# in the paper, each off by default; docs/controller.md, docs/results.md). The position-noise
+# row's option, the settle-phase standing references, is now the default, so that row is gone.
 #   walkctl sweep experiments/tolerance_options.yaml --jobs 2
 # Same experiments, ranges and 3 seeds per value as the rows of tolerance.yaml they shadow,
 # but for the delay rows: 0-0.1 s to 0.002 s (tolerance.yaml: 0-0.05 s to 0.001 s).
@@ -9,14 +10,6 @@ experiment: experiments/stepping.yaml
 seeds: 3
 set: {duration: 30.0}
 rows:
-  # Table I, position noise: the standing references averaged over the settle phase
-  - name: "position noise, settle-mean references [deg]"
-    set: {controller.gains.gait.references: settle_mean}
-    param: perturbations.noise.position_deg
-    low: 0
-    high: 8
-    tolerance: 0.2
-    paper: 1.8
   # Table I, velocity noise: rates predicted with the commanded accelerations, averaged over 20 ms
   - name: "velocity noise, predicted rates [deg/s]"
     set: {controller.state_filter.rate_prediction: true, controller.state_filter.velocity_tau: 0.02}

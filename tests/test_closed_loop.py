@@ -223,7 +223,7 @@ def test_settle_mean_references_survive_a_start_that_one_noisy_reading_topples()
     of the first tick (one raw reading) the legs chatter from the start and the robot falls in
     the weight shift; with their mean over the settle phase it steps on."""
     noisy = ("perturbations.noise.position_deg=2.875", "seed=2")
-    first = _run("stepping", *noisy, duration=3.0)
+    first = _run("stepping", *noisy, "controller.gains.gait.references=first", duration=3.0)
     assert first["fell"] and first["fall_time"] < 2.0, "the first reading no longer topples the robot"
     averaged = _run("stepping", *noisy, "controller.gains.gait.references=settle_mean", duration=4.0)
     assert not averaged["fell"], averaged["fall_reason"]

@@ -29,7 +29,7 @@ def test_every_parameter_is_settable_and_reaches_the_dataclasses() -> None:
         if isinstance(default, bool):
             value = not default
         elif isinstance(default, str):
-            value = {"left": "right", "right": "left", "osqp": "daqp", "daqp": "osqp", "first": "settle_mean"}[default]
+            value = {"left": "right", "right": "left", "osqp": "daqp", "daqp": "osqp", "settle_mean": "first"}[default]
         elif isinstance(default, tuple):
             value = [x + 0.05 for x in default]
         elif default is None:  # an optional setting left to the solver

@@ -154,11 +154,9 @@ def test_suite_rows_apply_lists_and_coefficients() -> None:
 def test_the_options_suite_sets_each_row_s_option() -> None:
     """experiments/tolerance_options.yaml: each row its option, the rest as in tolerance.yaml."""
     rows = {r.name: r for r in load_suite(EXPERIMENTS / "tolerance_options.yaml").rows}
-    noise = rows["position noise, settle-mean references [deg]"].experiment_at(3.0, 1)
-    assert noise.controller.gains.gait.references == "settle_mean" and noise.duration == 30.0
     rates = rows["velocity noise, predicted rates [deg/s]"].experiment_at(20.0, 2)
     assert rates.controller.state_filter.rate_prediction and rates.controller.state_filter.velocity_tau == 0.02
-    assert rates.perturbations.noise.velocity_deg_s == 20.0 and rates.seed == 2
+    assert rates.perturbations.noise.velocity_deg_s == 20.0 and rates.seed == 2 and rates.duration == 30.0
     known = rows["delay, latency known [s]"].experiment_at(0.04, 0)
     assert known.perturbations.delay == 0.04 and known.controller.state_filter.latency == 0.04
     assumed = rows["delay, latency assumed 20 ms [s]"].experiment_at(0.04, 0)
@@ -168,7 +166,8 @@ def test_the_options_suite_sets_each_row_s_option() -> None:
     plain = {r.name: r for r in load_suite(EXPERIMENTS / "tolerance.yaml").rows}
     assert plain["delay [s]"].experiment_at(0.04, 0).controller.state_filter.latency == 0.0
     assert not plain["velocity noise [deg/s]"].experiment_at(20.0, 2).controller.state_filter.rate_prediction
-    assert plain["position noise [deg]"].experiment_at(3.0, 1).controller.gains.gait.references == "first"
+    assert plain["position noise [deg]"].experiment_at(3.0, 1).controller.gains.gait.references == "settle_mean"
+    assert "position noise, settle-mean references [deg]" not in rows  # its option is the default
 
 
 def test_command_line_sets_apply_to_every_suite_row_and_win() -> None:

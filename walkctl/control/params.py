@@ -102,7 +102,7 @@ class GaitTiming:
     shift: float = param(1.0, "s", "weight shift onto the first stance foot", gt=0.0, le=10.0)
     first_stance: Literal["left", "right"] = param("left", "", "the first stance foot")
     references: Literal["first", "settle_mean"] = param(
-        "first", "", "standing references (rest point, ground height, heading): first tick's, or mean over settle"
+        "settle_mean", "", "standing references (rest point, ground height, heading): mean over settle, or first tick's"
     )
 
 
