@@ -6,7 +6,7 @@
 # stands for every seed (the trials file marks the copies `same_run_as_seed`).
 # "paper" is the value the paper reports for the same test. Table I and II tests are
 # in-place stepping (experiments/stepping.yaml) shortened to 30 s (60 steps) here to keep
-# the suite within an hour on 2 cores; `walkctl run experiments/noise.yaml` etc. run 60 s.
+# the suite near 80 min on 2 cores; `walkctl run experiments/noise.yaml` etc. run 60 s.
 name: tolerance
 experiment: experiments/stepping.yaml
 seeds: 3
@@ -77,6 +77,99 @@ rows:
     high: 400
     tolerance: 5
     paper: 40
+  # Issue #15: walking at 0.4 m/s, a push on the pelvis at the place in the gait where the
+  # paper-mode push map (experiments/push_map.yaml; docs/results.md) found each direction
+  # weakest: 0.7 of single-support phase 10 (right foot swinging) or 11 (left foot swinging).
+  # 0.5 s pushes beside the paper's 40 N; 0.1 s pushes beside the paper's impulse (40 N x 0.5 s
+  # = 20 N s) delivered in 0.1 s, 200 N. 12 s runs, as the maps.
+  - name: "walking push 0.5 s forward [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 10, phase: 0.7, duration: 0.5, magnitude: 0.0, direction_deg: 0.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 400
+    tolerance: 5
+    paper: 40
+  - name: "walking push 0.5 s left [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 11, phase: 0.7, duration: 0.5, magnitude: 0.0, direction_deg: 90.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 400
+    tolerance: 5
+    paper: 40
+  - name: "walking push 0.5 s backward [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 11, phase: 0.7, duration: 0.5, magnitude: 0.0, direction_deg: 180.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 400
+    tolerance: 5
+    paper: 40
+  - name: "walking push 0.5 s right [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 10, phase: 0.7, duration: 0.5, magnitude: 0.0, direction_deg: 270.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 400
+    tolerance: 5
+    paper: 40
+  - name: "walking push 0.1 s forward [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 10, phase: 0.7, duration: 0.1, magnitude: 0.0, direction_deg: 0.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 2500
+    tolerance: 25
+    paper: 200
+  - name: "walking push 0.1 s left [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 11, phase: 0.7, duration: 0.1, magnitude: 0.0, direction_deg: 90.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 2500
+    tolerance: 25
+    paper: 200
+  - name: "walking push 0.1 s backward [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 11, phase: 0.7, duration: 0.1, magnitude: 0.0, direction_deg: 180.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 2500
+    tolerance: 25
+    paper: 200
+  - name: "walking push 0.1 s right [N]"
+    experiment: experiments/walk.yaml
+    set:
+      duration: 12.0
+      controller.v_ref: [0.4, 0.0]
+      perturbations.pushes: [{at_step: 10, phase: 0.7, duration: 0.1, magnitude: 0.0, direction_deg: 270.0, link: pelvis}]
+    param: perturbations.pushes.0.magnitude
+    low: 0
+    high: 2500
+    tolerance: 25
+    paper: 200
   # Fig. 5: smooth rough terrain, max - min height (paper: 10% of the leg length), 0.2 m/s
   - name: "terrain roughness [m]"
     experiment: experiments/terrain.yaml
