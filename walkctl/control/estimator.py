@@ -180,10 +180,7 @@ class FilteredController:
 
     def compute(self, obs: Observation):
         history = self._history
-        if history is None:
-            observed = self.filter(obs)
-        else:
-            observed = self.filter(obs, history.oldest() if history.full else None)
+        observed = self.filter(obs, history.oldest() if history is not None and history.full else None)
         if self.predictor is not None:
             observed = self.predictor(observed)
         output = self.inner.compute(observed)
