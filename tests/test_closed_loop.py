@@ -203,6 +203,55 @@ def test_step_timing_adaptation_steps_sooner_and_survives_a_push_the_fixed_perio
     assert min(done) < 0.45 and all(0.3 - 1e-9 <= d <= 0.7 + 1e-9 for d in done), done
 
 
+def _early_touchdowns(
+    experiment: str, *overrides: str, seconds: float
+) -> tuple[list[tuple[int, float]], dict[int, float], dict]:
+    """Walk with step timing on: the early touchdowns, as (step, time of the tick after the
+    one that saw it) [s], when each step began [s], and the summary."""
+    exp = load_experiment(EXPERIMENTS / f"{experiment}.yaml", ["controller.mpc.step_timing.enabled=true", *overrides])
+    landed: list[tuple[int, float]] = []
+    starts: dict[int, float] = {}
+    with Session(exp, metrics=False) as session:
+        walker = getattr(session.controller, "inner", session.controller)
+        while session.ticks < int(seconds * 1000) and session.step(1):
+            starts.setdefault(walker.clock.index, walker.clock.start)
+            step = walker._step
+            if step is not None and step.landed_early and (not landed or landed[-1][0] != step.index):
+                landed.append((step.index, session.time))
+        summary = session.summary()
+    return landed, starts, summary
+
+
+@pytest.mark.slow
+def test_an_early_touchdown_ends_an_adapted_step_when_the_stance_sole_is_on_an_edge() -> None:
+    """Step timing adaptation, early touchdowns (the swing sole held up by the ground late in
+    the swing). With ``end_at_touchdown_tilt`` 0 every one begins the next step on the next
+    tick, the landed foot its stance foot (rough terrain). With the default, on flat ground,
+    where the stance sole stays flat, each step runs to its timed end. And the case the rule
+    is for: 80 N at 45 deg from 0.7 of step 10 rolls the stance sole 8.8 deg onto its edge
+    before the other foot lands; held as a second contact it slaps back and the robot falls,
+    lifted at once it walks on (docs/controller.md, "Step timing adaptation")."""
+    landed, starts, summary = _early_touchdowns(
+        "terrain", "controller.mpc.step_timing.end_at_touchdown_tilt=0", seconds=6.0
+    )
+    assert not summary["fell"], summary["fall_reason"]
+    assert len(landed) >= 2, "no early touchdowns: the test no longer checks the switch"
+    for index, time_after in landed:
+        assert abs(starts[index + 1] - time_after) < 1e-6, (index, time_after, starts.get(index + 1))
+    landed, starts, summary = _early_touchdowns("walk", "controller.v_ref=[0.4,0]", seconds=5.0)
+    assert landed and all(starts[i + 1] - t > 0.005 for i, t in landed if i + 1 in starts), landed
+    push = (
+        "perturbations.pushes=[{at_step: 10, phase: 0.7, duration: 0.5, magnitude: 80,"
+        " direction_deg: 45, link: pelvis}]"
+    )
+    args = ("controller.v_ref=[0.4,0]", push)
+    *_, held = _early_touchdowns("walk", *args, "controller.mpc.step_timing.end_at_touchdown_tilt=3.14", seconds=9.0)
+    assert held["fell"], "holding the edge-rolled sole no longer topples the robot: the test shows nothing"
+    landed, starts, lifted = _early_touchdowns("walk", *args, seconds=9.0)
+    assert not lifted["fell"], lifted["fall_reason"]
+    assert any(abs(starts[i + 1] - t) < 1e-6 for i, t in landed if i + 1 in starts), landed
+
+
 @pytest.mark.slow
 def test_a_known_latency_predicted_over_is_tolerated_where_the_paper_s_controller_falls() -> None:
     """Stepping in place with 20 ms of delay (twice the paper's 10.7 ms): the controller reading

@@ -192,6 +192,16 @@ class StepTimingParams:
     min_remaining: float = param(
         0.12, "s", "a step is never made to end sooner than this from now (the swing must land)", ge=0.0, le=1.0
     )
+    # an early touchdown (``controller.gains.walk.early_contact``) with the stance sole rolled
+    # onto an edge ends the step at once: the landed foot becomes the stance foot and the old
+    # one lifts off, instead of being held as a second, flat, contact (docs/controller.md)
+    end_at_touchdown_tilt: float = param(
+        0.05,
+        "rad",
+        "an early touchdown ends the step if the stance sole is tilted more than this from its footprint (0: always)",
+        ge=0.0,
+        le=math.pi,
+    )
 
 
 @dataclass(frozen=True)

@@ -341,6 +341,15 @@ class WalkController:
         step.retime(elapsed, duration)
         return duration - elapsed
 
+    def _stance_on_edge(self, state: RobotState, step: _Step) -> bool:
+        """The stance sole is tilted more than ``end_at_touchdown_tilt`` from its footprint's
+        plane (the ground estimate's before it was sampled still): rolled onto an edge, it is
+        no flat contact to hold beside the landed foot."""
+        footprint = step.stance_footprint.mean()
+        normal = footprint[1] if footprint is not None else self.ground.normal
+        z_sole = state.transform_sole_to_world[step.stance].rotation[:, 2]
+        return float(z_sole @ normal) < math.cos(self.timing.end_at_touchdown_tilt)
+
     def _single_support(self, state: RobotState, step: _Step, time_in_step: float) -> WbcRequest:
         g, p = self.gains, self.params
         swing = other(step.stance)
@@ -359,6 +368,9 @@ class WalkController:
             reference = (position, velocity * rate, acceleration * rate**2)
         if not step.landed_early and self.swing.has_landed(state, swing, step.arc, tau, reference[0][2]):
             step.landed_early = True  # a contact from now to the scheduled switch
+            if self.clock is not None and self._stance_on_edge(state, step):
+                # the switch is now: the next tick begins the next step (StepClock.phase)
+                self.clock.set_duration(time_in_step + self.dt)
         if step.landed_early:
             return WbcRequest(dict.fromkeys(SIDES, True), com, self._upright_torso(state))
         _, normal = self.ground.landing_plane(state, step.stance, step.swing_footprint)
