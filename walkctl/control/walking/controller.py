@@ -367,7 +367,7 @@ class WalkController:
             position, velocity, acceleration = reference
             reference = (position, velocity * rate, acceleration * rate**2)
         if not step.landed_early and self.swing.has_landed(state, swing, step.arc, tau, reference[0][2]):
-            step.landed_early = True  # a contact from now to the scheduled switch
+            step.landed_early = True  # a contact from now to the end of the step
             if self.clock is not None and self._stance_on_edge(state, step):
                 # the switch is now: the next tick begins the next step (StepClock.phase)
                 self.clock.set_duration(time_in_step + self.dt)
