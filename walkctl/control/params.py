@@ -185,7 +185,13 @@ class StepTimingParams:
 
     enabled: bool = param(False, "", "adapt the current step's duration; false: the paper's fixed period T")
     min_fraction: float = param(0.6, "", "shortest step, as a fraction of its nominal duration", gt=0.0, le=1.0)
-    max_fraction: float = param(1.4, "", "longest step, as a fraction of its nominal duration", ge=1.0, le=3.0)
+    max_fraction: float = param(
+        1.4,
+        "",
+        "longest step, as a fraction of its nominal duration (1: steps only shorten, a faster swing)",
+        ge=1.0,
+        le=3.0,
+    )
     step_weight: float = param(1.0, "1/m^2", "next footstep to the nominal one", ge=0.0)
     timing_weight: float = param(5.0, "", "tau = exp(omega T) to its nominal value", gt=0.0)
     offset_weight: float = param(1000.0, "1/m^2", "DCM offset at touchdown to the periodic gait's", ge=0.0)
