@@ -180,3 +180,17 @@ def test_cli_validate_prints_the_resolved_experiment() -> None:
     result = walkctl("validate", "experiments/push.yaml", "--set", "controller.v_ref=[0.2,0.1]")
     assert result.returncode == 0, result.stderr
     assert "v_ref:\n  - 0.2\n  - 0.1" in result.stdout
+
+
+def test_cli_validate_checks_a_sweep_file_as_sweep_would() -> None:
+    result = walkctl("validate", "experiments/push_map.yaml", "--set", "controller.mpc.step_timing.enabled=true")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0] == "sweep push_map: 32 row(s), 1 map(s)"
+    assert len(lines) == 33
+    first = "push_map [direction_deg=0, at_step=10, phase=0.2]: perturbations.pushes.0.magnitude over [0, 400]"
+    assert lines[1].startswith(f"  {first}")
+    bad = walkctl("validate", "experiments/tolerance.yaml", "--set", "controller.mpc.step_timing.enabld=true")
+    assert bad.returncode == 2
+    assert "rows.0 (position noise [deg])" in bad.stderr and "enabld: unknown field" in bad.stderr
+    assert "Traceback" not in bad.stderr + bad.stdout

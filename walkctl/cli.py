@@ -42,10 +42,31 @@ def _load(path: Path, overrides: list[str] | None, duration: float | None = None
 
 @app.command()
 def validate(
-    experiment: Annotated[Path, typer.Argument(help="experiment YAML file, or a bundled experiment's name")],
+    experiment: Annotated[
+        Path, typer.Argument(help="experiment YAML file, sweep file (rows: or param:), or a bundled name")
+    ],
     set_: Annotated[list[str] | None, typer.Option("--set", help="override PATH=VALUE")] = None,
 ) -> None:
-    """Parse and check an experiment file; print the resolved experiment."""
+    """Parse and check an experiment file and print the resolved experiment; or check a sweep
+    file as `sweep` would (every row's experiment at its low and high) and print its rows."""
+    from walkctl.sweep.suite import is_suite_file, load_suite
+
+    target = resources.resolve_experiment(experiment) or experiment
+    if target.is_file() and is_suite_file(target):
+        try:
+            plan = load_suite(target, set_ or [])
+        except ConfigError as err:
+            _fail(str(err))
+            raise
+        cells = f", {len(plan.maps)} map(s)" if plan.maps else ""
+        typer.echo(f"sweep {plan.name}: {len(plan.rows)} row(s){cells}")
+        for row in plan.rows:
+            paper = "" if row.paper is None else f", paper {row.paper:g}"
+            typer.echo(
+                f"  {row.name}: {row.param_label} over [{row.low:g}, {row.high:g}] to {row.tolerance:g}, "
+                f"{len(row.seeds)} seed(s), {row.duration:g} s runs{paper}"
+            )
+        return
     exp = _load(experiment, set_)
     typer.echo(experiment_to_yaml(exp), nl=False)
 
