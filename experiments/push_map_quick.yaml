@@ -4,7 +4,8 @@
 # and 0.7 of each (IHMC's tests push at 0.2, 0.45 and 0.7 of the swing). 8 x 2 x 2 = 32 cells,
 # each bisected on the push's magnitude [N]; map.json also gives impulse [N s] and delta-v
 # [m/s] = impulse / robot mass. Paper: 40 N x 0.5 s (delta-v 0.135 m/s for 148 kg).
-#   walkctl sweep experiments/push_map_quick.yaml --jobs 2
+#   walkctl sweep experiments/push_map_quick.yaml --jobs 2   # the paper's mode (fixed step period, the default)
+#   walkctl sweep experiments/push_map_quick.yaml --set controller.mpc.step_timing.enabled=true --jobs 2   # the final controller
 name: push_map_quick
 experiment: walk
 set:

@@ -1,5 +1,6 @@
 # The paper's robustness figures as one sweep suite (Faraji et al. 2014, Sec. IV):
-#   walkctl sweep experiments/tolerance.yaml --jobs 2
+#   walkctl sweep experiments/tolerance.yaml --jobs 2   # the paper's controller (the defaults)
+#   walkctl sweep experiments/tolerance.yaml --set controller.mpc.step_timing.enabled=true --jobs 2   # the final controller
 # Each row bisects for the largest value at which the robot does not fall with any of its
 # 3 seeds (`--seeds K` overrides; a row may set its own `seeds:`). A seed draws only the
 # noise (and a rough terrain without its own seed), so where a value has neither, one run
