@@ -58,8 +58,8 @@ def validate(
         except ConfigError as err:
             _fail(str(err))
             raise
-        cells = f", {len(plan.maps)} map(s)" if plan.maps else ""
-        typer.echo(f"sweep {plan.name}: {len(plan.rows)} row(s){cells}")
+        maps = f", {len(plan.maps)} map(s)" if plan.maps else ""
+        typer.echo(f"sweep {plan.name}: {len(plan.rows)} row(s){maps}")
         for row in plan.rows:
             paper = "" if row.paper is None else f", paper {row.paper:g}"
             typer.echo(
