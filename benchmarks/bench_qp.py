@@ -29,7 +29,9 @@ variants) and DAQP, each against an exact reference.
    OSQP's answer, which agreed). DAQP's own active set, checked by its KKT residual, would be
    as exact but would make DAQP's difference zero by construction.
 
-Printed per solver: time p50/p99 [us]; WBC joint-torque difference to the reference (max,
+Rows: OSQP with the project's settings, then with one setting changed (the whole-body QP's
+eps alone, or polishing / the rho adaptation on both QPs), then DAQP. Printed per solver:
+time p50/p99 [us]; WBC joint-torque difference to the reference (max,
 p99, median over ticks of the largest |delta tau| over the joints) [N m], from
 ``WholeBodyController.torques_from_solution`` with the tick's state (before the effort-limit
 clipping); the MPC's footstep difference (max over ticks and the N planned steps) [m];
@@ -273,14 +275,16 @@ def reference(recorder: _Recorder) -> tuple[list[np.ndarray | None], int]:
 def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings) -> dict[str, tuple]:
     """name -> (WBC factory, MPC factory)."""
 
-    def osqp(**changes):
-        wbc, mpc = dataclasses.replace(wbc_qp, **changes), dataclasses.replace(mpc_qp, **changes)
+    def osqp(wbc_only: bool = False, **changes):
+        wbc = dataclasses.replace(wbc_qp, **changes)
+        mpc = mpc_qp if wbc_only else dataclasses.replace(mpc_qp, **changes)
         return (lambda *d: OSQPProblem(*d, wbc), lambda *d: OSQPProblem(*d, mpc))
 
     return {
         "osqp (project)": (lambda *d: OSQPProblem(*d, wbc_qp), lambda *d: OSQPProblem(*d, mpc_qp)),
-        "osqp eps 1e-6": osqp(eps_abs=1e-6, eps_rel=1e-6),
-        "osqp eps 1e-7": osqp(eps_abs=1e-7, eps_rel=1e-7),
+        # the whole-body QP's tolerance alone (the footstep QP is polished: exact already)
+        "osqp WBC eps 1e-6": osqp(wbc_only=True, eps_abs=1e-6, eps_rel=1e-6),
+        "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
         "osqp polish": osqp(polish=True),
         "osqp rho every 10": osqp(adaptive_rho_interval=10),
         "osqp rho every 100": osqp(adaptive_rho_interval=100),

@@ -349,24 +349,28 @@ def test_internal_wrench_form_prices_only_the_internal_directions(model: RobotMo
 
 
 @pytest.mark.parametrize("seed", [4, 5])
-def test_accurate_settings_reach_the_exact_torques_in_double_support(model: RobotModel, seed: int) -> None:
-    """Issue #13: with eps 1e-5 and no internal-wrench penalty OSQP stopped along the flat
-    squeeze direction, tens of N m from the optimum (on these two states 4.0 and 2.3 N m). The
-    accurate configuration (internal-wrench weight 1e-4, eps 1e-7; docs/wbc.md) lands within
-    1 N m of the same QP solved to 1e-10 with polishing."""
+@pytest.mark.parametrize("internal_wrench", [1e-5, 1e-4])
+def test_accurate_settings_reach_the_exact_torques_in_double_support(
+    model: RobotModel, seed: int, internal_wrench: float
+) -> None:
+    """Issue #13: with eps 1e-5 and no internal-wrench penalty OSQP stops along the flat
+    squeeze direction, more than 1 N m from the optimum on these two states (4.0 and 2.3 N m).
+    With the default term (1e-5) or the stiffer 1e-4 of the accurate configuration, at eps
+    1e-7 (docs/wbc.md), it lands within 1 N m of the same QP solved to 1e-10 with polishing."""
     state = _state(model, seed, speed=0.05)
     request = replace(_request("double", np.random.default_rng(seed)), contact_damping=40.0)
     defaults = WbcParams()
-    accurate = replace(
-        defaults,
-        weights=replace(defaults.weights, internal_wrench=1e-4),
-        qp=replace(defaults.qp, eps_abs=1e-7, eps_rel=1e-7),
-    )
-    default = WholeBodyController(model, friction=0.8, params=accurate)
-    exact = WholeBodyController(model, friction=0.8, params=replace(accurate, qp=TIGHT.qp))
-    result, reference = default.solve(state, request), exact.solve(state, request)
-    assert result.solved and reference.solved
-    assert np.max(np.abs(result.torques - reference.torques)) < 1.0
+
+    def torques(weight: float, eps: float | None) -> np.ndarray:
+        qp = TIGHT.qp if eps is None else replace(defaults.qp, eps_abs=eps, eps_rel=eps)
+        params = replace(defaults, weights=replace(defaults.weights, internal_wrench=weight), qp=qp)
+        result = WholeBodyController(model, friction=0.8, params=params).solve(state, request)
+        assert result.solved
+        return result.torques
+
+    assert np.max(np.abs(torques(internal_wrench, 1e-7) - torques(internal_wrench, None))) < 1.0
+    # the check can fail: without the term, at eps 1e-5, the same state is more than 1 N m off
+    assert np.max(np.abs(torques(0.0, 1e-5) - torques(0.0, None))) > 1.0
 
 
 def _recorded_infeasible_states(model: RobotModel):
