@@ -29,7 +29,8 @@ variants) and DAQP, each against an exact reference.
    OSQP's answer, which agreed). DAQP's own active set, checked by its KKT residual, would be
    as exact but would make DAQP's difference zero by construction.
 
-Rows: OSQP with the project's settings, then with one setting changed (the whole-body QP's
+Rows: OSQP with the captured run's settings ("project": the defaults, or what ``--set`` made
+them; the replay is that run's own sequence), then with one setting changed (the whole-body QP's
 eps alone, or polishing / the rho adaptation on both QPs), then DAQP. Printed per solver:
 time p50/p99 [us]; WBC joint-torque difference to the reference (max,
 p99, median over ticks of the largest |delta tau| over the joints) [N m], from
@@ -60,7 +61,7 @@ sys.path.insert(0, str(ROOT))  # this tree's walkctl
 import walkctl.control.footsteps as footsteps_module  # noqa: E402
 import walkctl.control.qp as qp_module  # noqa: E402
 from walkctl.config import load_experiment  # noqa: E402
-from walkctl.control.params import MpcParams, QPSettings, WbcParams  # noqa: E402
+from walkctl.control.params import QPSettings  # noqa: E402
 from walkctl.control.qp import OSQP_INFINITY, SOLVED, DAQPProblem, OSQPProblem  # noqa: E402
 from walkctl.session import Session  # noqa: E402
 
@@ -348,7 +349,9 @@ def main() -> None:
     print(header)
     by_support = []
     identical = None
-    for name, (make_wbc, make_mpc) in solvers(WbcParams().qp, MpcParams().qp).items():
+    # the captured run's own settings (the defaults, or what --set made them): "osqp (project)"
+    # replays the run itself, the other rows change one setting of it
+    for name, (make_wbc, make_mpc) in solvers(wbc.params.qp, mpc.settings).items():
         t_wbc, r_wbc = replay(wbc_rec, make_wbc)
         t_mpc, r_mpc = replay(mpc_rec, make_mpc, mpc._shifted)
         if name == "osqp (project)":  # the replay is the run's own sequence: the same answers, bitwise
