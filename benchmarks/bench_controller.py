@@ -7,8 +7,9 @@ The controller is fed the observations recorded from a real closed-loop walk at 
 a standing run), so its timings are those of a run without the simulator's cost. Then walk.yaml
 at 0.4 m/s runs closed loop (``walkctl.session.Session``, as ``walkctl run``) with recording off
 and on. ``World.step`` is timed around each call (the simulator's share = its time / the loop's
-wall time); with recording on, the recorder's calls on the loop's path (``Sampler.__call__``,
-``RerunRecorder.log`` / ``touchdown`` / ``event``) are timed around each call too ("direct"),
+wall time); with recording on, the recorder's calls (``Sampler.__call__`` and its batches,
+the last one at close included; ``RerunRecorder.log`` / ``touchdown`` / ``event``) are timed
+around each call too, a call inside another counted once ("direct"),
 beside the difference of the two loops' wall time per tick. Figures are printed, never asserted:
 each target is reported as met or not. Beside the wall-clock real-time factor, the "CPU RTF"
 divides simulated time by the main thread's CPU time: on a machine shared with other processes
@@ -52,13 +53,19 @@ def closed_loop(exp, recording: Path | None) -> dict[str, float]:
     clock = time.perf_counter
     spent = {"step": 0.0, "recorder": 0.0}
 
+    nested = [False]  # inside a timed call (the sampler's batch calls the recorder's log): counted once
+
     def timed(key: str, fn):
         def wrapped(*args, **kwargs):
+            if nested[0]:
+                return fn(*args, **kwargs)
+            nested[0] = True
             t0 = clock()
             try:
                 return fn(*args, **kwargs)
             finally:
                 spent[key] += clock() - t0
+                nested[0] = False
 
         return wrapped
 
@@ -66,7 +73,9 @@ def closed_loop(exp, recording: Path | None) -> dict[str, float]:
         session.world.step = timed("step", session.world.step)  # the loop looks it up on the instance
         if session.recorder is not None:
             loop, rec = session.loop, session.recorder
-            loop.recorder_sample = timed("recorder", loop.recorder_sample)  # bound at the start of step()
+            sampler = loop.recorder_sample
+            sampler.flush = timed("recorder", sampler.flush)  # its batches, and the last one at close
+            loop.recorder_sample = timed("recorder", sampler)  # bound at the start of step()
             for name in ("log", "touchdown", "event"):
                 setattr(rec, name, timed("recorder", getattr(rec, name)))
         cpu0 = time.thread_time()
@@ -74,7 +83,7 @@ def closed_loop(exp, recording: Path | None) -> dict[str, float]:
         cpu = time.thread_time() - cpu0
         wall, sim_time = session.loop.wall, session.time
         t_close = clock()
-    close = clock() - t_close  # the recorder's close (the file's last chunks and footer), after the loop
+    close = clock() - t_close  # after the loop: the last batch of samples, the file's last chunks and footer
     return {"wall": wall, "cpu": cpu, "ticks": ticks, "sim": sim_time, "close": close, **spent}
 
 

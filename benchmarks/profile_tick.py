@@ -69,7 +69,7 @@ PARTS = [
     ("wbc other", "WBC", "WholeBodyController.solve own code: clip, qdd, wrenches, WbcResult"),
     ("wbc set-up", "WBC", "WholeBodyController._set_up (first tick only: patterns, Assembly.check)"),
     ("rec link poses", "recorder", "World.link_poses (every 10th tick, for the recorder)"),
-    ("rec sample", "recorder", "session.Sampler.__call__ less link poses: CoM, swing arc, TickSample"),
+    ("rec sample", "recorder", "session.Sampler and its batches less link poses, rec log: CoM, swing arc, TickSample"),
     ("rec log", "recorder", "RerunRecorder.log less flush: copy into buffers"),
     ("rec flush", "recorder", "RerunRecorder._flush: send_columns every 5000 ticks"),
     ("rec events", "recorder", "RerunRecorder.touchdown / event"),

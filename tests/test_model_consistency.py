@@ -7,7 +7,15 @@ import pinocchio as pin
 import pytest
 from conftest import random_joint_positions, random_quaternion_xyzw
 
-from walkctl.robot.model import SIDE_PREFIX, SIDES, SOLE_CENTER_IN_FOOT, RobotModel, state_from_observation
+from walkctl.robot.model import (
+    SIDE_PREFIX,
+    SIDES,
+    SOLE_CENTER_IN_FOOT,
+    RobotModel,
+    state_from_observation,
+    states_from_observations,
+)
+from walkctl.robot.state import Observation
 from walkctl.sim._pybullet import pybullet as p
 from walkctl.sim._pybullet import quiet_stdout
 from walkctl.sim.base import WorldSpec
@@ -145,3 +153,26 @@ def test_base_pose_and_twist_conversion(model: RobotModel) -> None:
             np.testing.assert_allclose(twist.linear, v_origin, atol=1e-6)
     finally:
         world.close()
+
+
+def test_the_batched_state_conversion_is_the_single_one_bitwise(model: RobotModel) -> None:
+    """states_from_observations (the recorder's batches) gives bitwise the rows of
+    state_from_observation, on quaternions a little off unit norm as a simulator hands them."""
+    rng = np.random.default_rng(11)
+    n_joints = len(model.joint_names)
+    observations = [
+        Observation(
+            0.001 * k,
+            random_joint_positions(model, rng),
+            rng.normal(size=n_joints),
+            rng.normal(size=3),
+            random_quaternion_xyzw(rng) * (1.0 + rng.normal(scale=1e-9)),
+            rng.normal(size=3),
+            rng.normal(size=3),
+        )
+        for k in range(300)
+    ]
+    q_rows, v_rows = states_from_observations(observations)
+    for obs, q_row, v_row in zip(observations, q_rows, v_rows, strict=True):
+        q, v = state_from_observation(obs)
+        assert np.array_equal(q_row, q) and np.array_equal(v_row, v)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import walkctl
@@ -54,6 +55,34 @@ def test_a_push_on_an_unknown_link_is_refused() -> None:
     exp = walkctl.load_experiment("stand", overrides=["duration=1"])
     with walkctl.Session(exp) as session, pytest.raises(walkctl.WalkctlError, match="no link 'nose'"):
         session.push([10.0, 0.0, 0.0], duration=0.1, link="nose")
+
+
+def test_the_recorder_gets_every_tick_with_its_own_true_state(tmp_path: Path) -> None:
+    """The sampler hands the recorder its samples in batches (session.Sampler): every tick still
+    gets one, in tick order, the last partial batch included, with the CoM and CoM velocity of
+    the true state that tick began from (bitwise, from a Pinocchio data of its own here)."""
+    import pinocchio as pin
+
+    from walkctl.robot.model import state_from_observation
+
+    ticks = 250  # not a whole number of batches
+    exp = walkctl.load_experiment("walk", overrides=[f"duration={ticks / 1000}"])
+    samples: list = []
+    expected: list = []
+    with walkctl.Session(exp, recording=tmp_path / "walk.rrd", on_sample=samples.append) as session:
+        model = session.model.model
+        data = model.createData()
+        for _ in range(ticks):
+            q, v = state_from_observation(session.observation)
+            pin.centerOfMass(model, data, q, v)
+            expected.append((data.com[0].copy(), data.vcom[0].copy()))
+            session.step(1)
+        handed_before_close = len(samples)
+    assert handed_before_close < ticks == len(samples)
+    assert [s.time for s in samples] == sorted({s.time for s in samples})
+    for sample, (com, vcom) in zip(samples, expected, strict=True):
+        assert np.array_equal(sample.com_position_in_world, com)
+        assert np.array_equal(sample.com_velocity_in_world, vcom)
 
 
 def test_closed_loop_run_is_start_step_summary() -> None:

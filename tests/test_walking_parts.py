@@ -179,6 +179,15 @@ def test_swing_arc_starts_and_ends_at_rest_at_the_right_places() -> None:
         np.testing.assert_allclose(arc.reference(t)[2], (vp - vm) / (2 * h), atol=1e-3)
 
 
+def test_the_displayed_arc_is_the_reference_s_positions_bitwise() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        arc = SwingArc(rng.normal(size=3), rng.normal(size=3), rng.uniform(0.3, 1.0), rng.uniform(0.02, 0.2))
+        arc.planar_share = rng.uniform(0.5, 1.0)
+        reference = np.array([arc.reference(t)[0] for t in np.linspace(0.0, arc.duration, 24)])
+        assert np.array_equal(arc.points(), reference)
+
+
 def test_retargeting_moves_the_reference_continuously() -> None:
     arc = SwingArc(np.zeros(3), np.array([0.3, 0.0, 0.0]), 0.5, 0.07)
     before = arc.reference(0.2)[0]

@@ -216,7 +216,12 @@ def detect_fall(world: World, obs: Observation) -> str | None:
 
 
 class ClosedLoop:
-    """Runs one experiment: world + controller (+ recorder) at 1 kHz."""
+    """Runs one experiment: world + controller (+ recorder) at 1 kHz.
+
+    ``recorder`` gets the touchdowns, pushes and a fall as they happen; ``recorder_sample(world,
+    obs, out, leg_index)``, called after each tick's step with the true state the tick began
+    from and the controller's output, hands it the tick samples (:class:`walkctl.session.Sampler`).
+    """
 
     def __init__(
         self,
@@ -350,8 +355,8 @@ class ClosedLoop:
                 obs_before, obs_true = obs_true, world.observe()
                 if metrics is not None:
                     metrics(obs_true, applied, foot_contacts())  # the truth after the step
-                if recorder is not None and sample is not None:
-                    recorder.log(sample(world, obs_before, out, self.leg_index))
+                if sample is not None:  # the sampler hands the recorder its samples
+                    sample(world, obs_before, out, self.leg_index)
                 reason = detect_fall(world, obs_true)
                 if reason is not None:
                     summary.fell, summary.fall_time, summary.fall_reason = True, round(obs_true.time, 4), reason

@@ -65,6 +65,7 @@ class Session:
         self.exp = exp
         self.recording = Path(recording) if recording is not None else None
         self.recorder = None
+        self._sampler = None
         self.world = None
         self.metrics = None
         self.metrics_dir = Path(metrics_dir) if metrics_dir is not None else None
@@ -104,7 +105,7 @@ class Session:
                         np.array([[-s, -s, 0], [s, -s, 0], [s, s, 0], [-s, s, 0]], float),
                         np.array([[0, 1, 2], [0, 2, 3]]),
                     )
-                sampler = Sampler(model, on_sample, self.metrics)
+                sampler = self._sampler = Sampler(model, self.recorder, on_sample, self.metrics)
             self.loop = ClosedLoop(exp, model, world, controller, self.recorder, sampler, self.metrics)
             self.loop.start(exp.duration)
         except BaseException:
@@ -203,7 +204,11 @@ class Session:
         self._closed = True
         try:
             if self.recorder is not None:
-                self.recorder.close()
+                try:
+                    if self._sampler is not None:
+                        self._sampler.flush()  # the last ticks' samples
+                finally:
+                    self.recorder.close()
             if self.metrics is not None and self.metrics_dir is not None and self.metrics.ticks:
                 self.metrics.write(self.metrics_dir)
         finally:
@@ -245,55 +250,90 @@ def run_experiment(
 
 
 class Sampler:
-    """Turns the loop's state into the recorder's TickSample (link poses every 10th tick, the
-    swing arc every 50th; the capture-point and CoP margins from ``metrics``, if any).
-    ``on_sample(sample)``, if given, sees every sample."""
+    """Hands the recorder one TickSample per tick (link poses every 10th tick, the swing arc
+    every 50th; the capture-point and CoP margins from ``metrics``, if any), ``batch`` ticks at a
+    time. ``on_sample(sample)``, if given, sees every sample, in tick order, when its batch is
+    handed over.
 
-    def __init__(self, model, on_sample: Callable[[Any], None] | None = None, metrics=None) -> None:
+    On the loop's path (:meth:`__call__`) it keeps references to the tick's observation and
+    controller output and reads only what changes after the tick: the simulator's link poses and
+    push arrows, the swing arc's points (the arc's target moves in place as the MPC re-plans)
+    and the metrics' margins. The rest runs once per batch, in :meth:`flush`: the true states'
+    (q, v) in one array pass (``states_from_observations``, bitwise those of one at a time),
+    then per tick the CoM and its velocity (Pinocchio), the TickSample and the recorder's copy
+    into its buffers, in one tight loop instead of one at a time between the simulator's and
+    the controller's work. The loop's observations and outputs are never written after they
+    are made (both engines build fresh arrays each tick), so the samples are those of their
+    ticks. :meth:`flush` before the recorder is closed (the session does).
+    """
+
+    def __init__(
+        self, model, recorder, on_sample: Callable[[Any], None] | None = None, metrics=None, batch: int = 100
+    ) -> None:
         import pinocchio
 
         from walkctl.record.sample import TickSample
-        from walkctl.robot.model import state_from_observation
+        from walkctl.robot.model import states_from_observations
 
         self.model = model
+        self.recorder = recorder
         self.on_sample = on_sample
         self.metrics = metrics
+        self.batch = batch
         self.count = 0
         self._poses = None
         self._arc = None
-        self._pin, self._state_from_observation, self._sample = pinocchio, state_from_observation, TickSample
+        self._pending: list[tuple] = []
+        self._leg_index = None  # the loop's leg joints in its torque vector (the same every tick)
+        self._pin, self._states_from_observations, self._sample = pinocchio, states_from_observations, TickSample
 
-    def __call__(self, world, obs, out, leg_index):
+    def __call__(self, world, obs, out, leg_index) -> None:
         if self._poses is None or self.count % 10 == 0:
             self._poses = world.link_poses()
         if self.count % 50 == 0:  # the swing arc at 20 Hz: it moves slowly, its points cost
             self._arc = out.swing_arc.points() if out.swing_arc is not None else None
         self.count += 1
-        q, v = self._state_from_observation(obs)
-        self._pin.centerOfMass(self.model.model, self.model.data, q, v)
+        self._leg_index = leg_index
         pushes = world.push_arrows()
-        sample = self._sample(
-            time=world.time,
-            link_positions_in_world=self._poses[0],
-            link_quaternions_xyzw_in_world=self._poses[1],
-            com_position_in_world=self.model.data.com[0].copy(),
-            com_velocity_in_world=self.model.data.vcom[0].copy(),
-            v_ref=out.v_ref,
-            leg_torques=out.torques[leg_index],
-            mpc_ms=out.mpc_ms,
-            wbc_ms=out.wbc_ms,
-            planned_footsteps_in_world=out.planned_footsteps_in_world,
-            planned_footstep_yaws=out.planned_footstep_yaws,
-            yaw_rate_command=out.yaw_rate_command,
-            yaw_rate_measured=float(obs.angular_velocity_base_in_world[2]),
-            swing_arc_in_world=self._arc,
-            push=pushes[0] if pushes else None,
-        )
-        if self.metrics is not None:
-            sample.cp_margin, sample.cop_margin = self.metrics.cp_margin, self.metrics.cop_margin
-        if self.on_sample is not None:
-            self.on_sample(sample)
-        return sample
+        metrics = self.metrics
+        margins = (metrics.cp_margin, metrics.cop_margin) if metrics is not None else None
+        self._pending.append((world.time, obs, out, self._poses, self._arc, pushes[0] if pushes else None, margins))
+        if len(self._pending) >= self.batch:
+            self.flush()
+
+    def flush(self) -> None:
+        """Hand the pending ticks' samples to ``on_sample`` and the recorder."""
+        pending, self._pending = self._pending, []
+        if not pending:
+            return
+        model, data, center_of_mass, make = self.model.model, self.model.data, self._pin.centerOfMass, self._sample
+        log, on_sample = self.recorder.log, self.on_sample
+        legs = self._leg_index
+        q_rows, v_rows = self._states_from_observations([entry[1] for entry in pending])
+        for (time, obs, out, poses, arc, push, margins), q, v in zip(pending, q_rows, v_rows, strict=True):
+            center_of_mass(model, data, q, v)
+            sample = make(
+                time=time,
+                link_positions_in_world=poses[0],
+                link_quaternions_xyzw_in_world=poses[1],
+                com_position_in_world=data.com[0].copy(),
+                com_velocity_in_world=data.vcom[0].copy(),
+                v_ref=out.v_ref,
+                leg_torques=out.torques[legs],
+                mpc_ms=out.mpc_ms,
+                wbc_ms=out.wbc_ms,
+                planned_footsteps_in_world=out.planned_footsteps_in_world,
+                planned_footstep_yaws=out.planned_footstep_yaws,
+                yaw_rate_command=out.yaw_rate_command,
+                yaw_rate_measured=float(obs.angular_velocity_base_in_world[2]),
+                swing_arc_in_world=arc,
+                push=push,
+            )
+            if margins is not None:
+                sample.cp_margin, sample.cop_margin = margins
+            if on_sample is not None:
+                on_sample(sample)
+            log(sample)
 
 
 class ProgressBar:

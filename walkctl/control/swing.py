@@ -67,5 +67,17 @@ class SwingArc:
         return position, velocity, acceleration
 
     def points(self, count: int = 24) -> np.ndarray:
-        """The whole arc for display (count, 3)."""
-        return np.array([self.reference(t)[0] for t in np.linspace(0.0, self.duration, count)])
+        """The whole arc for display (count, 3): :meth:`reference`'s positions at ``count``
+        evenly spaced times, by the same operations (so the same bits), without its velocity
+        and acceleration."""
+        T, share, h = self.duration, self.planar_share, self.height
+        sx, sy, sz = self.start_in_world.tolist()
+        tx, ty, tz = self.target_in_world.tolist()
+        dx, dy, dz = tx - sx, ty - sy, tz - sz
+        rows = []
+        for time in np.linspace(0.0, T, count).tolist():
+            s = min(max(time / T, 0.0), 1.0)
+            sig, zsig = minimum_jerk(min(s / share, 1.0)), minimum_jerk(s)
+            bump = math.sin(math.pi * s)
+            rows.append((sx + dx * sig, sy + dy * sig, sz + dz * zsig + h * bump**2))
+        return np.array(rows)

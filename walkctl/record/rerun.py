@@ -43,6 +43,7 @@ PUSH_ARROW_M_PER_N = 0.005
 COM_TRAIL_S = 2.0
 TRAIL_EVERY_POSES = 10  # one trail strip per 10 pose ticks (0.1 s at 1 kHz, pose_every=10)
 DEFAULT_FLUSH_EVERY = 5000  # ticks per chunk: 5 s at 1 kHz, ~5 chunks per simulated second
+_STRIP_TYPE = rr.components.LineStrip3DBatch._ARROW_DATATYPE  # list<fixed_size_list<float32, 3>>
 MAX_TOUCHDOWNS = 512  # the newest ones are kept: a long run must not grow each touchdown log without bound
 _TRAIL_CAPACITY_TICK_RATE_HZ = 1000.0  # the trail ring is sized for this tick rate (shorter trail above it)
 
@@ -465,9 +466,14 @@ def _planned_footstep_columns(soles_in_world: np.ndarray, lengths: np.ndarray) -
 
 
 def _strip_columns(points_in_world: np.ndarray, lengths: np.ndarray) -> rr.ComponentColumnList:
-    """One strip per row (swing arc, CoM trail); a row without points has no strip (clears it)."""
-    ends = np.cumsum(lengths)
-    strips = [points_in_world[end - k : end] for k, end in zip(lengths, ends, strict=True) if k]
+    """One strip per row (swing arc, CoM trail); a row without points has no strip (clears it).
+
+    The strips go to Rerun as one Arrow array of its LineStrip3D type (offsets into the points,
+    which are the rows' points in order): Rerun takes that as is, where a list of per-strip
+    arrays is converted and validated strip by strip in Python (~80 % of a flush's time)."""
+    offsets = np.concatenate([[0], np.cumsum(lengths[lengths > 0])]).astype(np.int32)
+    values = pa.FixedSizeListArray.from_arrays(pa.array(points_in_world.reshape(-1)), type=_STRIP_TYPE.value_type)
+    strips = pa.ListArray.from_arrays(pa.array(offsets), values, type=_STRIP_TYPE)
     return rr.LineStrips3D.columns(strips=strips).partition((lengths > 0).astype(np.int64))
 
 

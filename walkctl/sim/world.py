@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import tempfile
 from collections.abc import Sequence
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -316,8 +317,10 @@ class World:
         """URDF link frame positions (L, 3) and quaternions xyzw (L, 4), in ``link_names`` order."""
         position_base, quat_base, _ = self._base_link_pose()
         states = p.getLinkStates(self.robot, self._link_state_indices, physicsClientId=self.client)
-        positions = np.array([position_base] + [s[4] for s in states])
-        quaternions = np.array([quat_base] + [s[5] for s in states])
+        n = len(states) + 1
+        # one flat pass over PyBullet's tuples (np.array on a list of tuples costs ~1.5x this)
+        positions = np.fromiter(chain(position_base, *(s[4] for s in states)), float, 3 * n).reshape(n, 3)
+        quaternions = np.fromiter(chain(quat_base, *(s[5] for s in states)), float, 4 * n).reshape(n, 4)
         return positions, quaternions
 
     def link_world_position(self, link: str) -> np.ndarray:
