@@ -30,8 +30,11 @@ variants) and DAQP, each against an exact reference.
    as exact but would make DAQP's difference zero by construction.
 
 Rows: OSQP with the captured run's settings ("project": the defaults, or what ``--set`` made
-them; the replay is that run's own sequence), then with one setting changed (the whole-body QP's
-eps alone, or polishing / the rho adaptation on both QPs), then DAQP. Printed per solver:
+them, a column scale included; the replay is that run's own sequence), then with one setting
+changed (the whole-body QP's eps alone, or its wrenches in kN and kN m, alone and with OSQP's
+adaptive_rho_tolerance 2, or polishing / the rho adaptation on both QPs), then DAQP. The QPs
+are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is inside the
+problem). Printed per solver:
 time p50/p99 [us]; WBC joint-torque difference to the reference (max,
 p99, median over ticks of the largest |delta tau| over the joints) [N m], from
 ``WholeBodyController.torques_from_solution`` with the tick's state (before the effort-limit
@@ -62,7 +65,8 @@ import walkctl.control.footsteps as footsteps_module  # noqa: E402
 import walkctl.control.qp as qp_module  # noqa: E402
 from walkctl.config import load_experiment  # noqa: E402
 from walkctl.control.params import QPSettings  # noqa: E402
-from walkctl.control.qp import OSQP_INFINITY, SOLVED, DAQPProblem, OSQPProblem  # noqa: E402
+from walkctl.control.qp import OSQP_INFINITY, SOLVED, DAQPProblem, OSQPProblem, ScaledProblem  # noqa: E402
+from walkctl.robot.model import SIDES  # noqa: E402
 from walkctl.session import Session  # noqa: E402
 
 
@@ -112,12 +116,16 @@ def capture(seconds: float, push_start: float, push: float, extra: list[str] | N
     mpc_recorders: list[_Recorder] = []
     make_wbc, make_mpc = qp_module.make_problem, footsteps_module.make_problem
 
-    def wbc_problem(solver, P, q, A, lower, upper, settings):
-        recorders.append(_Recorder(make_wbc(solver, P, q, A, lower, upper, settings), (P, q, A, lower, upper)))
+    # the data recorded are the controller's own (in N and N m: a column scale, if the run has
+    # one, is applied inside the problem it makes)
+    def wbc_problem(solver, P, q, A, lower, upper, settings, column_scale=None):
+        problem = make_wbc(solver, P, q, A, lower, upper, settings, column_scale)
+        recorders.append(_Recorder(problem, (P, q, A, lower, upper)))
         return recorders[-1]
 
-    def mpc_problem(solver, P, q, A, lower, upper, settings):
-        mpc_recorders.append(_Recorder(make_mpc(solver, P, q, A, lower, upper, settings), (P, q, A, lower, upper)))
+    def mpc_problem(solver, P, q, A, lower, upper, settings, column_scale=None):
+        problem = make_mpc(solver, P, q, A, lower, upper, settings, column_scale)
+        mpc_recorders.append(_Recorder(problem, (P, q, A, lower, upper)))
         return mpc_recorders[-1]
 
     ticks: list[tuple] = []  # (state, double support) of every whole-body solve
@@ -273,19 +281,28 @@ def reference(recorder: _Recorder) -> tuple[list[np.ndarray | None], int]:
     return out, unrefined
 
 
-def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings) -> dict[str, tuple]:
-    """name -> (WBC factory, MPC factory)."""
+def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale) -> dict[str, tuple]:
+    """name -> (WBC factory, MPC factory). ``run_scale``: the captured run's whole-body column
+    scale (None: none); ``kn_scale``: the wrenches in kN, kN m (``controller.wbc.wrench_unit=1000``)."""
 
-    def osqp(wbc_only: bool = False, **changes):
+    def wbc_osqp(settings: QPSettings, scale):
+        if scale is None:
+            return lambda *d: OSQPProblem(*d, settings)
+        return lambda *d: ScaledProblem(lambda *scaled: OSQPProblem(*scaled, settings), *d, scale)
+
+    def osqp(wbc_only: bool = False, scale=run_scale, **changes):
         wbc = dataclasses.replace(wbc_qp, **changes)
         mpc = mpc_qp if wbc_only else dataclasses.replace(mpc_qp, **changes)
-        return (lambda *d: OSQPProblem(*d, wbc), lambda *d: OSQPProblem(*d, mpc))
+        return (wbc_osqp(wbc, scale), lambda *d: OSQPProblem(*d, mpc))
 
     return {
-        "osqp (project)": (lambda *d: OSQPProblem(*d, wbc_qp), lambda *d: OSQPProblem(*d, mpc_qp)),
+        "osqp (project)": (wbc_osqp(wbc_qp, run_scale), lambda *d: OSQPProblem(*d, mpc_qp)),
         # the whole-body QP's tolerance alone (the footstep QP is polished: exact already)
         "osqp WBC eps 1e-6": osqp(wbc_only=True, eps_abs=1e-6, eps_rel=1e-6),
         "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
+        # the whole-body QP's wrenches in kN and kN m (its settings otherwise the run's)
+        "osqp WBC kN": osqp(wbc_only=True, scale=kn_scale),
+        "osqp WBC kN rho tol 2": osqp(wbc_only=True, scale=kn_scale, adaptive_rho_tolerance=2.0),
         "osqp polish": osqp(polish=True),
         "osqp rho every 10": osqp(adaptive_rho_interval=10),
         "osqp rho every 100": osqp(adaptive_rho_interval=100),
@@ -351,7 +368,11 @@ def main() -> None:
     identical = None
     # the captured run's own settings (the defaults, or what --set made them): "osqp (project)"
     # replays the run itself, the other rows change one setting of it
-    for name, (make_wbc, make_mpc) in solvers(wbc.params.qp, mpc.settings).items():
+    kn_scale = np.ones(wbc.layout.n)
+    for side in SIDES:
+        kn_scale[wbc.layout.wrench(side)] = 1e3
+    rows = solvers(wbc.params.qp, mpc.settings, wbc.workspace.column_scale, kn_scale)
+    for name, (make_wbc, make_mpc) in rows.items():
         t_wbc, r_wbc = replay(wbc_rec, make_wbc)
         t_mpc, r_mpc = replay(mpc_rec, make_mpc, mpc._shifted)
         if name == "osqp (project)":  # the replay is the run's own sequence: the same answers, bitwise

@@ -58,6 +58,32 @@ def test_daqp_and_osqp_agree_on_the_same_qp_and_its_updates(seed: int) -> None:
         P, A = sp.csc_matrix((Px, P.indices, P.indptr), P.shape), sp.csc_matrix((Ax, A.indices, A.indptr), A.shape)
 
 
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_a_scaled_problem_has_the_same_optimum_through_updates(solver: str) -> None:
+    """ScaledProblem (x = d * x'): the same answers, in the original variables, as the problem
+    solved as it is, set up and after updates of every array; a warm start is mapped too."""
+    P, q, A, lower, upper = _qp(5)
+    d = np.logspace(-2, 3, P.shape[0])
+    plain = make_problem(solver, P, q, A, lower, upper, TIGHT)
+    scaled = make_problem(solver, P, q, A, lower, upper, TIGHT, column_scale=d)
+    rng = np.random.default_rng(6)
+    for _ in range(3):
+        a, b = plain.solve(), scaled.solve()
+        assert a.status is QPStatus.SOLVED and b.status is QPStatus.SOLVED
+        np.testing.assert_allclose(b.x, a.x, rtol=1e-6, atol=1e-6)
+        Px = P.data * (1.0 + 0.1 * rng.random(P.nnz))
+        Px[P.indices == np.repeat(np.arange(P.shape[0]), np.diff(P.indptr))] += 0.5
+        Ax = A.data + 0.05 * rng.normal(size=A.nnz)
+        q = rng.normal(size=len(q))
+        for problem in (plain, scaled):
+            problem.update(q=q, Px=Px, Ax=Ax)
+        P = sp.csc_matrix((Px, P.indices, P.indptr), P.shape)
+    scaled.warm_start(a.x)
+    assert scaled.solve().status is QPStatus.SOLVED
+    with pytest.raises(ValueError, match="positive"):
+        make_problem(solver, P, q, A, lower, upper, TIGHT, column_scale=-d)
+
+
 def test_daqp_accepts_a_dense_hessian_and_a_warm_start() -> None:
     P, q, A, lower, upper = _qp(7)
     dense = P.toarray() + np.triu(P.toarray(), 1).T

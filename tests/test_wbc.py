@@ -373,6 +373,56 @@ def test_accurate_settings_reach_the_exact_torques_in_double_support(
     assert np.max(np.abs(torques(0.0, 1e-5) - torques(0.0, None))) > 1.0
 
 
+def _torque_error_on_a_walk(wrench_unit: float) -> tuple[float, float]:
+    """The largest |tau - tau_exact| [N m] over the ticks of 4.5 s of walking at 0.4 m/s (the
+    walk's first touchdowns, then a 40 N lateral push from 4 s), in double and in single
+    support: each tick's whole-body QP answered by the run's OSQP at the default eps 1e-5 and,
+    on the same state and request, by DAQP (exact to ~1e-8 N m: docs/wbc.md, Solvers)."""
+    from walkctl import Session, load_experiment
+
+    exp = load_experiment(
+        "push",
+        [
+            "duration=4.5",
+            "perturbations.pushes=[{start: 4.0, duration: 0.5, force: [0.0, 40.0, 0.0], link: pelvis}]",
+            f"controller.wbc.wrench_unit={wrench_unit}",
+        ],
+    )
+    worst = {True: 0.0, False: 0.0}
+
+    def compare(controller):
+        wbc = controller.wbc
+        exact = WholeBodyController(wbc.model, wbc.friction, replace(wbc.params, solver="daqp", wrench_unit=1.0))
+        solve = wbc.solve
+
+        def both(state, request):
+            result = solve(state, request)
+            reference = exact.solve(state, request)
+            assert result.solved and reference.solved
+            double = all(request.in_contact.values())
+            worst[double] = max(worst[double], float(np.abs(result.torques - reference.torques).max()))
+            return result
+
+        wbc.solve = both
+        return controller
+
+    with Session(exp, wrap_controller=compare, metrics=False) as session:
+        session.run()
+        assert not session.fell
+    return worst[True], worst[False]
+
+
+def test_wrenches_in_kn_bring_osqp_within_1_nm_of_the_exact_torques() -> None:
+    """Issue #13: OSQP at the project's eps 1e-5 stops short along the QP's nearly flat wrench
+    directions (the feet's squeeze; a stance force through the CoM), tens of N m from the
+    exact torques; with the wrenches in kN and kN m (``wrench_unit=1000``) it is within 1 N m
+    on every tick of the same walk, in both supports."""
+    double, single = _torque_error_on_a_walk(1000.0)
+    assert double < 1.0 and single < 1.0
+    # the check can fail: in N and N m the same walk is more than 1 N m off
+    assert max(_torque_error_on_a_walk(1.0)) > 1.0
+
+
 def _recorded_infeasible_states(model: RobotModel):
     """The noisy states (and requests) of noise.yaml, seed 3, whose exact QP was infeasible."""
     data = json.loads((Path(__file__).parent / "data" / "wbc_infeasible_states.json").read_text())

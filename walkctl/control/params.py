@@ -144,6 +144,9 @@ class QPSettings:
         25, "", "iterations between step-size updates (null: OSQP's default)", ge=0, le=10**6
     )
     warm_start: bool = param(True, "", "start each solve from the previous solution")
+    adaptive_rho_tolerance: float | None = param(
+        None, "", "step size updated only when its new value is this many times off (null: OSQP's default, 5)", ge=1.0
+    )
 
     def osqp_kwargs(self) -> dict[str, float | int | bool]:
         """The settings as ``osqp.OSQP.setup`` keywords (``None`` fields left out)."""
@@ -274,6 +277,14 @@ class WbcParams:
     com_acceleration_limits: ComAccelerationLimits = param(ComAccelerationLimits(), "", "acceleration regulator")
     solver: QPSolver = param("osqp", "", "solver of the exact and the soft QP: osqp (ADMM) or daqp (dual active set)")
     qp: QPSettings = param(QPSettings(), "", "OSQP settings of the exact and the soft QP")
+    wrench_unit: float = param(
+        1.0,
+        "N, N m",
+        "the QP's contact-wrench variables in units of this many N and N m (1000: kN, kN m); the same optimum, "
+        "conditioned for ADMM: 1000 brings OSQP within 1 N m of the exact torques (docs/wbc.md, Solvers)",
+        gt=0.0,
+        le=1e6,
+    )
     backup_solver: Literal["daqp", "osqp", "none"] = param(
         "daqp",
         "",

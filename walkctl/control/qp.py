@@ -9,6 +9,7 @@ min 1/2 x^T P x + q^T x  s.t.  l <= A x <= u  (P its upper triangle, CSC).
   through the extension object's calls (no Python-side bookkeeping per tick).
 - ``DAQPProblem``: the same interface over DAQP's dense dual active-set solver (``daqp.Model``),
   warm-started from its last working set.
+- ``ScaledProblem``: either of them solved in scaled variables (x = d * x'), same interface.
 - ``make_problem``: the one of the two a ``solver`` name (``"osqp"``, ``"daqp"``) stands for.
 - ``QPWorkspace``: a problem over a fixed sparsity pattern given as dense masks, for a problem
   whose matrices change every tick (the whole-body QP).
@@ -281,6 +282,50 @@ class DAQPProblem:
         return QPResult(status, text, 0, None)
 
 
+class ScaledProblem:
+    """A problem handed to its solver in scaled variables, x = d * x' (``column_scale`` d > 0,
+    one per variable), behind the same interface in the original ones: the solver sees
+    P' = D P D, q' = D q, A' = A D (the bounds are those of the same rows), and ``solve``
+    returns x = D x'. The optimum is the same point; what changes is how ADMM sees it. The
+    whole-body QP's wrenches in kN and kN m (d = 1e3 on them) give its nearly flat directions
+    (the feet's squeeze, a stance force through the CoM) a million times their curvature,
+    which OSQP's relative stopping tests then resolve (docs/wbc.md, Solvers). The per-entry
+    factors are computed once; each update multiplies the new values into buffers."""
+
+    def __init__(self, make, P: sp.csc_matrix, q, A: sp.csc_matrix, lower, upper, column_scale) -> None:
+        P, A = sp.csc_matrix(P), sp.csc_matrix(A)
+        d = np.array(column_scale, float)
+        if d.shape != (P.shape[0],) or not np.all(d > 0):
+            raise ValueError(f"column_scale must be {P.shape[0]} positive numbers")
+        self._d = d
+        self._p_factor = d[P.indices] * d[np.repeat(np.arange(P.shape[1]), np.diff(P.indptr))]
+        self._a_factor = d[np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))]
+        self._q, self._px, self._ax = np.empty(len(d)), np.empty(len(self._p_factor)), np.empty(len(self._a_factor))
+        P = sp.csc_matrix((P.data * self._p_factor, P.indices, P.indptr), P.shape)
+        A = sp.csc_matrix((A.data * self._a_factor, A.indices, A.indptr), A.shape)
+        self.inner = make(P, np.asarray(q, float) * d, A, lower, upper)
+
+    def update(self, q=None, l=None, u=None, Px=None, Ax=None) -> None:  # noqa: E741
+        """New values of the original problem (the solver copies what it is given)."""
+        self.inner.update(
+            q=None if q is None else np.multiply(q, self._d, out=self._q),
+            l=l,
+            u=u,
+            Px=None if Px is None else np.multiply(Px, self._p_factor, out=self._px),
+            Ax=None if Ax is None else np.multiply(Ax, self._a_factor, out=self._ax),
+        )
+
+    def warm_start(self, x: np.ndarray) -> None:
+        self.inner.warm_start(x / self._d)
+
+    def update_settings(self, **settings) -> None:
+        self.inner.update_settings(**settings)
+
+    def solve(self) -> QPResult:
+        result = self.inner.solve()
+        return result if result.x is None else result._replace(x=result.x * self._d)
+
+
 def make_problem(
     solver: QPSolver,
     P: sp.csc_matrix,
@@ -289,13 +334,16 @@ def make_problem(
     lower: np.ndarray,
     upper: np.ndarray,
     settings: QPSettings,
-) -> OSQPProblem | DAQPProblem:
-    """The problem of the named solver (``"osqp"`` or ``"daqp"``), set up with this data."""
-    if solver == "osqp":
-        return OSQPProblem(P, q, A, lower, upper, settings)
-    if solver == "daqp":
-        return DAQPProblem(P, q, A, lower, upper, settings)
-    raise ValueError(f"unknown QP solver {solver!r}: expected 'osqp' or 'daqp'")
+    column_scale: np.ndarray | None = None,
+) -> OSQPProblem | DAQPProblem | ScaledProblem:
+    """The problem of the named solver (``"osqp"`` or ``"daqp"``), set up with this data;
+    with ``column_scale``, solved in those scaled variables (:class:`ScaledProblem`)."""
+    if solver not in ("osqp", "daqp"):
+        raise ValueError(f"unknown QP solver {solver!r}: expected 'osqp' or 'daqp'")
+    cls = OSQPProblem if solver == "osqp" else DAQPProblem
+    if column_scale is not None:
+        return ScaledProblem(lambda *data: cls(*data, settings), P, q, A, lower, upper, column_scale)
+    return cls(P, q, A, lower, upper, settings)
 
 
 class _Pattern:
@@ -319,12 +367,19 @@ class _Pattern:
 
 class QPWorkspace:
     """Set up once with pattern masks for P (upper triangle used) and A; the solver (``solver``:
-    ``"osqp"`` or ``"daqp"``) is set up by the first solve, with its values."""
+    ``"osqp"`` or ``"daqp"``) is set up by the first solve, with its values (in the variables
+    scaled by ``column_scale``, if given)."""
 
     def __init__(
-        self, p_mask: np.ndarray, a_mask: np.ndarray, settings: QPSettings = QPSettings(), solver: QPSolver = "osqp"
+        self,
+        p_mask: np.ndarray,
+        a_mask: np.ndarray,
+        settings: QPSettings = QPSettings(),
+        solver: QPSolver = "osqp",
+        column_scale: np.ndarray | None = None,
     ) -> None:
         n = p_mask.shape[0]
+        self.column_scale = column_scale  # None: the variables as they are (see ScaledProblem)
         self._p = _Pattern(np.triu(p_mask | np.eye(n, dtype=bool)))
         self._a = _Pattern(a_mask)
         self._px = np.zeros(len(self._p.rows))
@@ -360,7 +415,7 @@ class QPWorkspace:
         order). The first call sets the solver up with them, later ones update it in place."""
         if self.problem is None:
             self.problem = make_problem(
-                self.solver, self._p.matrix(Px), q, self._a.matrix(Ax), lower, upper, self.settings
+                self.solver, self._p.matrix(Px), q, self._a.matrix(Ax), lower, upper, self.settings, self.column_scale
             )
         else:
             self.problem.update(q=q, l=lower, u=upper, Px=Px, Ax=Ax)

@@ -81,21 +81,33 @@ class WholeBodyController:
         """The workspaces' fixed patterns, and the fast assembly of their values (checked against
         ``build`` on probe states, every support, exact and soft)."""
         p_mask, a_mask = self.problem.pattern(state)
-        self.workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
+        scale, soft_scale = self._column_scale(self.problem.layout), self._column_scale(self.soft_problem.layout)
+        self.workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver, scale)
         if self.params.free_range_resolve:
-            self.free_range_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver)
+            self.free_range_workspace = QPWorkspace(p_mask, a_mask, self.params.qp, self.params.solver, scale)
         self.assembly = Assembly(self.problem, state, *self.workspace.pattern)
         self.assembly.check(state)
         soft_p, soft_a = self.soft_problem.pattern(state)
-        self.relaxed_workspace = QPWorkspace(soft_p, soft_a, self.params.qp, self.params.solver)
+        self.relaxed_workspace = QPWorkspace(soft_p, soft_a, self.params.qp, self.params.solver, soft_scale)
         self.soft_assembly = Assembly(self.soft_problem, state, *self.relaxed_workspace.pattern)
         self.soft_assembly.check(state)
         backup = self.params.backup_solver
         if backup != "none" and backup != self.params.solver:
             # cold solves: the backup runs on rare, scattered ticks, whose working sets are unrelated
             cold = replace(self.params.qp, warm_start=False)
-            self.backup_workspace = QPWorkspace(p_mask, a_mask, cold, backup)
-            self.soft_backup_workspace = QPWorkspace(soft_p, soft_a, cold, backup)
+            self.backup_workspace = QPWorkspace(p_mask, a_mask, cold, backup, scale)
+            self.soft_backup_workspace = QPWorkspace(soft_p, soft_a, cold, backup, soft_scale)
+
+    def _column_scale(self, layout) -> np.ndarray | None:
+        """The QP's variables' scale: ``wrench_unit`` on the wrenches, 1 on the accelerations
+        and the slack; None (no scaling) at a unit of 1 N."""
+        unit = self.params.wrench_unit
+        if unit == 1.0:
+            return None
+        scale = np.ones(layout.n)
+        for side in SIDES:
+            scale[layout.wrench(side)] = unit
+        return scale
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
         if self.workspace is None:
