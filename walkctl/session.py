@@ -40,7 +40,7 @@ class Session:
     Hooks for tools that fingerprint or inspect a run (benchmarks/identity.py):
     ``wrap_controller(controller) -> controller`` replaces the controller the loop calls (e.g. a
     wrapper that sees every output), ``on_sample(sample)`` is called with every TickSample the
-    recorder receives (only when recording).
+    recorder receives, in tick order, 100 ticks at a time (only when recording).
 
     Attributes: ``exp``, ``model`` (the controller's RobotModel), ``world`` (the simulator),
     ``controller``, ``recorder`` (or None), ``loop`` (the :class:`~walkctl.experiment.ClosedLoop`).
