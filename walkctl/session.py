@@ -311,12 +311,12 @@ class Sampler:
         legs = self._leg_index
         q_rows, v_rows = self._states_from_observations([entry[1] for entry in pending])
         for (time, obs, out, poses, arc, push, margins), q, v in zip(pending, q_rows, v_rows, strict=True):
-            center_of_mass(model, data, q, v)
+            com = center_of_mass(model, data, q, v)  # a copy of data.com[0]
             sample = make(
                 time=time,
                 link_positions_in_world=poses[0],
                 link_quaternions_xyzw_in_world=poses[1],
-                com_position_in_world=data.com[0].copy(),
+                com_position_in_world=com,
                 com_velocity_in_world=data.vcom[0].copy(),
                 v_ref=out.v_ref,
                 leg_torques=out.torques[legs],

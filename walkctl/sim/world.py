@@ -154,6 +154,7 @@ class World:
             self.spec.seed,
         )
         self._joint_cache: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._base_cache: tuple[int, tuple[np.ndarray, np.ndarray, tuple]] | None = None
 
     def reset(
         self, joint_positions: np.ndarray, base_xy: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0005
@@ -183,7 +184,7 @@ class World:
         p.resetBasePositionAndOrientation(body, [pos[0], pos[1], pos[2] + lift + clearance], orn, physicsClientId=cid)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
         self.drive.hold(joint_positions)
-        self._joint_cache = None
+        self._joint_cache = self._base_cache = None
         self._contacts_step = -1
 
     # --- the loop ------------------------------------------------------------------------------
@@ -201,14 +202,20 @@ class World:
             self._joint_cache = (self.step_count, positions, velocities)
         return self._joint_cache[1], self._joint_cache[2]
 
-    def _base_link_pose(self) -> tuple[np.ndarray, np.ndarray, tuple]:
-        """The pelvis link frame: position, quaternion xyzw, and PyBullet's base (inertial) position."""
+    def _base_link_pose(self, fresh: bool = True) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """The pelvis link frame: position, quaternion xyzw, and PyBullet's base (inertial) position.
+        ``fresh=False`` reuses what ``observe`` read at this same step (``link_poses``, for the
+        recorder, runs after the loop's ``observe``); the arrays are read, never written."""
+        if not fresh and self._base_cache is not None and self._base_cache[0] == self.step_count:
+            return self._base_cache[1]
         com_pos, quat = p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
         # The base pose PyBullet reports is the inertial frame (CoM); the URDF link frame is offset.
         _, quat_link = p.multiplyTransforms(_ORIGIN, quat, _ORIGIN, self._quat_link_in_inertial)
         rot_link = _quat_to_matrix(quat_link)
         position_link = np.array(com_pos) - rot_link @ self._base_inertial_position_in_link
-        return position_link, np.array(quat_link), com_pos
+        pose = position_link, np.array(quat_link), com_pos
+        self._base_cache = (self.step_count, pose)
+        return pose
 
     def observe(self) -> Observation:
         """True state (sensor noise and delay are added by the caller)."""
@@ -315,7 +322,7 @@ class World:
 
     def link_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """URDF link frame positions (L, 3) and quaternions xyzw (L, 4), in ``link_names`` order."""
-        position_base, quat_base, _ = self._base_link_pose()
+        position_base, quat_base, _ = self._base_link_pose(fresh=False)
         states = p.getLinkStates(self.robot, self._link_state_indices, physicsClientId=self.client)
         n = len(states) + 1
         # one flat pass over PyBullet's tuples (np.array on a list of tuples costs ~1.5x this)
