@@ -134,17 +134,21 @@ class RobotModel:
         return {s: self.data.oMf[self.sole_frame_id[s]].translation.copy() for s in SIDES}
 
 
+def _rotation_entries(x, y, z, w) -> tuple:
+    """The nine entries of a unit quaternion's rotation matrix, row by row: of Python floats
+    (one quaternion) or of arrays (many, element by element), by the same IEEE operations."""
+    return (
+        *(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+        *(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+        *(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+    )
+
+
 def rotation_from_quaternion_xyzw(quat: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
     x, y, z, w = quat.tolist() if isinstance(quat, np.ndarray) else quat  # Python floats: faster, same IEEE ops
     # rows of the matrix, built flat (one conversion instead of a nested one)
-    return np.array(
-        [
-            *(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-            *(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-            *(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-        ]
-    ).reshape(3, 3)
+    return np.array(_rotation_entries(x, y, z, w)).reshape(3, 3)
 
 
 def state_from_observation(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
@@ -171,15 +175,7 @@ def states_from_observations(observations: Sequence[Observation]) -> tuple[np.nd
     does them for one), so the same bits; ~4x faster per observation in batches of 100."""
     quat = np.array([o.quaternion_base_in_world_xyzw for o in observations], float)
     quat /= np.sqrt(np.array([row.dot(row) for row in quat]))[:, None]
-    x, y, z, w = quat.T
-    rotation_base_to_world = np.stack(
-        [
-            *(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-            *(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-            *(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-        ],
-        axis=1,
-    ).reshape(-1, 3, 3)
+    rotation_base_to_world = np.stack(_rotation_entries(*quat.T), axis=1).reshape(-1, 3, 3)
     to_base = rotation_base_to_world.transpose(0, 2, 1)
     linear = np.array([o.linear_velocity_base_in_world for o in observations], float)[:, :, None]
     angular = np.array([o.angular_velocity_base_in_world for o in observations], float)[:, :, None]
