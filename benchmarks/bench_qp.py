@@ -5,8 +5,10 @@ variants) and DAQP, each against an exact reference.
 
 1. Capture: one closed-loop run (experiments/push.yaml, 0.4 m/s, its pushes replaced by one
    lateral push at ``--push-start`` on the pelvis, ``--seconds`` long), with the default
-   controller (OSQP, today's settings). Wrappers around ``make_problem`` of walkctl/control/qp.py
-   and walkctl/control/footsteps.py record every call the controller makes to its QP problems
+   controller (OSQP, today's settings) but the footstep MPC's closed form off
+   (``controller.mpc.closed_form=false``), so that every plan is a QP of the capture. Wrappers
+   around ``make_problem`` of walkctl/control/qp.py and walkctl/control/footsteps.py record
+   every call the controller makes to its QP problems
    (set-up data, ``update(q, l, u, Px, Ax)``, ``warm_start``, ``solve``), and a wrapper on
    ``WholeBodyController.solve`` each tick's RobotState and support. The whole-body QPs are
    those of the exact workspace, one a tick (~6500 at 6.5 s; the relaxed re-solves, on failures
@@ -30,7 +32,9 @@ variants) and DAQP, each against an exact reference.
    as exact but would make DAQP's difference zero by construction.
 
 Rows: OSQP with the captured run's settings ("project": the defaults, or what ``--set`` made
-them, a column scale included; the replay is that run's own sequence), then with one setting
+them, a column scale included; its MPC is the default, the closed form first and OSQP on the
+QPs where a reach row binds, ``ClosedFormFirst``; "osqp, every MPC QP" replays the captured
+run's own sequence), then with one setting
 changed (the whole-body QP's eps alone, or its wrenches in kN and kN m, alone and with OSQP's
 adaptive_rho_tolerance 2, or polishing / the rho adaptation on both QPs), then DAQP. The QPs
 are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is inside the
@@ -104,9 +108,49 @@ class _Recorder:
         return result
 
 
+class ClosedFormFirst:
+    """The footstep MPC as the controller runs it by default (``FootstepMPC._closed_form_optimum``):
+    from the captured data (q, l, u), the closed form where no reach row binds, else ``inner``
+    (brought up to date and, after closed-form ticks, warm-started from the last of them)."""
+
+    def __init__(self, mpc, make_inner, P, q, A, lower, upper) -> None:
+        self.closed, self.m, self.first = mpc._closed, mpc._rows_axis, 2 + 2 * mpc.N
+        self.inner = make_inner(P, q, A, lower, upper)
+        self.q, self.lower, self.upper = q, lower, upper
+        self.inner_current, self.last, self.warm = True, None, None
+
+    def update(self, q=None, l=None, u=None, **_) -> None:  # noqa: E741 (OSQP's names)
+        self.q, self.lower, self.upper = (
+            (self.q if q is None else q),
+            (self.lower if l is None else l),
+            (self.upper if u is None else u),
+        )
+        self.inner_current = False
+
+    def warm_start(self, x) -> None:
+        self.warm = x
+
+    def solve(self):
+        lower, upper, m, row = self.lower, self.upper, self.m, self.first
+        s1 = np.array([[lower[0], lower[m]], [lower[1], lower[m + 1]]])
+        pin = lower[row] == upper[row] and lower[m + row] == upper[m + row]
+        z = self.closed.optimum(s1, self.q, np.array([lower[row], lower[m + row]]) if pin else None)
+        if self.closed.within(z, lower, upper):
+            self.last, self.warm = z, None
+            return qp_module.QPResult(qp_module.QPStatus.SOLVED, "closed form", 0, z.copy())
+        if not self.inner_current:
+            self.inner.update(q=self.q, l=lower, u=upper)
+        warm = self.warm if self.warm is not None else self.last
+        if warm is not None:
+            self.inner.warm_start(warm)
+        self.last, self.warm, self.inner_current = None, None, True
+        return self.inner.solve()
+
+
 def capture(seconds: float, push_start: float, push: float, extra: list[str] | None = None) -> dict:
     """The QPs of one closed-loop run (step 1 of the module docstring)."""
     overrides = [
+        "controller.mpc.closed_form=false",
         f"duration={seconds}",
         "controller.v_ref=[0.4,0.0]",
         f"perturbations.pushes=[{{start: {push_start}, duration: 0.5, force: [0.0, {push}, 0.0], link: pelvis}}]",
@@ -281,9 +325,10 @@ def reference(recorder: _Recorder) -> tuple[list[np.ndarray | None], int]:
     return out, unrefined
 
 
-def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale) -> dict[str, tuple]:
+def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale, mpc) -> dict[str, tuple]:
     """name -> (WBC factory, MPC factory). ``run_scale``: the captured run's whole-body column
-    scale (None: none); ``kn_scale``: the wrenches in kN, kN m (``controller.wbc.wrench_unit=1000``)."""
+    scale (None: none); ``kn_scale``: the wrenches in kN, kN m (``controller.wbc.wrench_unit=1000``);
+    ``mpc``: the run's footstep MPC (its closed form)."""
 
     def wbc_osqp(settings: QPSettings, scale):
         if scale is None:
@@ -296,7 +341,11 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale) -> dict
         return (wbc_osqp(wbc, scale), lambda *d: OSQPProblem(*d, mpc))
 
     return {
-        "osqp (project)": (wbc_osqp(wbc_qp, run_scale), lambda *d: OSQPProblem(*d, mpc_qp)),
+        "osqp (project)": (
+            wbc_osqp(wbc_qp, run_scale),
+            lambda *d: ClosedFormFirst(mpc, lambda *e: OSQPProblem(*e, mpc_qp), *d),
+        ),
+        "osqp, every MPC QP": (wbc_osqp(wbc_qp, run_scale), lambda *d: OSQPProblem(*d, mpc_qp)),
         # the whole-body QP's tolerance alone (the footstep QP is polished: exact already)
         "osqp WBC eps 1e-6": osqp(wbc_only=True, eps_abs=1e-6, eps_rel=1e-6),
         "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
@@ -308,6 +357,10 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale) -> dict
         "osqp rho every 100": osqp(adaptive_rho_interval=100),
         "osqp rho auto": osqp(adaptive_rho_interval=0),
         "daqp": (lambda *d: DAQPProblem(*d), lambda *d: DAQPProblem(*d)),
+        "daqp, MPC closed form": (
+            lambda *d: DAQPProblem(*d),
+            lambda *d: ClosedFormFirst(mpc, lambda *e: DAQPProblem(*e), *d),
+        ),
         "daqp eq_reduction auto": (
             lambda *d: DAQPProblem(*d, eq_reduction=0),
             lambda *d: DAQPProblem(*d, eq_reduction=0),
@@ -371,11 +424,11 @@ def main() -> None:
     kn_scale = np.ones(wbc.layout.n)
     for side in SIDES:
         kn_scale[wbc.layout.wrench(side)] = 1e3
-    rows = solvers(wbc.params.qp, mpc.settings, wbc.workspace.column_scale, kn_scale)
+    rows = solvers(wbc.params.qp, mpc.settings, wbc.workspace.column_scale, kn_scale, mpc)
     for name, (make_wbc, make_mpc) in rows.items():
         t_wbc, r_wbc = replay(wbc_rec, make_wbc)
         t_mpc, r_mpc = replay(mpc_rec, make_mpc, mpc._shifted)
-        if name == "osqp (project)":  # the replay is the run's own sequence: the same answers, bitwise
+        if name == "osqp, every MPC QP":  # the replay is the run's own sequence: the same answers, bitwise
             identical = all(
                 (r.x is None and c["x"] is None)
                 or (r.x is not None and c["x"] is not None and np.array_equal(r.x, c["x"]))
@@ -399,7 +452,7 @@ def main() -> None:
         )
         ds, ss = np.nanmax(np.where(double, dtau, np.nan)), np.nanmax(np.where(~double, dtau, np.nan))
         by_support.append((name, ds, ss))
-    print(f"\nthe OSQP (project) replay gives the run's own solutions bitwise: {identical}")
+    print(f"\nthe 'osqp, every MPC QP' replay gives the run's own solutions bitwise: {identical}")
     print("\nWBC dtau max by support [N m] (! where they differ more than tenfold, above 1e-3 N m)")
     print(f"{'solver':24s} {'double':>9s} {'single':>9s}")
     for name, ds, ss in by_support:

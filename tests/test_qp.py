@@ -125,7 +125,7 @@ def test_footstep_mpc_plans_the_same_steps_with_daqp() -> None:
         ("osqp", QPSettings(eps_abs=1e-9, eps_rel=1e-9, max_iter=20000, polish=True)),
         ("daqp", QPSettings()),
     ):
-        mpc = FootstepMPC(5, 0.5, 1.05, 0.25, settings=settings, solver=solver)
+        mpc = FootstepMPC(5, 0.5, 1.05, 0.25, settings=settings, solver=solver, closed_form=False)
         args = (np.array([0.02, 0.01]), np.array([0.3, -0.1]), np.array([0.0, 0.1]), 0.2, True, np.array([0.4, 0.0]))
         first = mpc.plan(*args)
         pinned = mpc.plan(*args, fixed_next=np.array([0.2, -0.15]))  # an equality row more

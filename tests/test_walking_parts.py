@@ -147,7 +147,7 @@ def test_mpc_that_fails_after_a_touchdown_plans_the_last_plan_one_step_on() -> N
     stance foot)."""
     from walkctl.control.qp import QPResult, QPStatus
 
-    mpc = FootstepMPC(5, 0.5, 1.05, 0.25)
+    mpc = FootstepMPC(5, 0.5, 1.05, 0.25, closed_form=False)  # every plan from the solver
     before = mpc.plan(
         np.array([0.0, 0.0]), np.array([0.3, -0.1]), np.array([0.0, 0.1]), 0.01, True, np.array([0.3, 0.0])
     )
@@ -157,6 +157,33 @@ def test_mpc_that_fails_after_a_touchdown_plans_the_last_plan_one_step_on() -> N
     assert not after.solved
     np.testing.assert_allclose(after.footsteps[:-1], before.footsteps[1:])
     assert np.linalg.norm(after.footsteps[0] - new_stance) > 0.1
+
+
+@pytest.mark.parametrize("pin", [False, True])
+def test_the_closed_form_plans_the_qps_optimum_and_leaves_binding_ticks_to_the_solver(pin: bool) -> None:
+    """On random states (some far enough off the gait that a reach or width row binds) the
+    closed-form MPC plans what the exact QP solver (DAQP) plans, to rounding: from its closed
+    form where no reach row binds, from the solver where one does."""
+    exact = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp", closed_form=False)
+    closed = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp")
+    rng = np.random.default_rng(3)
+    worst, binding, trials = 0.0, 0, 300
+    for i in range(trials):
+        left = bool(i % 2)
+        stance = np.array([rng.normal(0.0, 0.05), 0.1 if left else -0.1])
+        com, velocity = rng.normal(0.0, 0.05, 2), rng.normal([0.3, 0.0], [0.4, 0.3])
+        args = (com, velocity, stance, rng.uniform(0.0, 0.5), left, np.array([rng.uniform(-0.3, 0.6), 0.0]))
+        fixed = exact.plan(*args).footsteps[0] + rng.normal(0.0, 0.02, 2) if pin else None  # near the plan
+        before = closed.closed_form_plans
+        a, b = closed.plan(*args, fixed_next=fixed), exact.plan(*args, fixed_next=fixed)
+        assert a.solved and b.solved
+        from_closed_form = closed.closed_form_plans > before
+        binding += not from_closed_form
+        worst = max(worst, np.abs(a.footsteps - b.footsteps).max(), np.abs(a.predicted_com - b.predicted_com).max())
+        if pin and from_closed_form:
+            assert np.array_equal(a.footsteps[0], fixed)  # the pin itself, not to rounding
+    assert worst < 1e-9
+    assert 0.05 * trials < binding < 0.95 * trials, binding  # both paths taken
 
 
 def test_swing_arc_starts_and_ends_at_rest_at_the_right_places() -> None:

@@ -15,6 +15,11 @@ the feet never crossing (the lateral gap keeps its sign and stays >= min_width).
 The predicted states depend on P[1..N] through A and B only, so the Hessian is constant: per
 tick only the linear term and the bounds change (update of q, l, u, warm-started).
 
+Without the reach rows the QP's optimum is linear in the tick's data (``_ClosedForm``, solved
+once); ``plan`` takes it whenever it keeps within the reach rows' bounds, where it is the QP's
+optimum too, and runs the solver only on the ticks where a reach row binds
+(``closed_form``; docs/controller.md).
+
 Note on Eq. 11: the paper writes 2iT v_ref; with one footstep per single-support period T the
 i-th step lies i T v_ref ahead, which is what is used here (see docs/controller.md).
 """
@@ -57,9 +62,11 @@ class FootstepMPC:
         weights: FootstepWeights = FootstepWeights(),
         settings: QPSettings = MpcParams().qp,
         solver: QPSolver = MpcParams().solver,
+        closed_form: bool = MpcParams().closed_form,
     ) -> None:
         self.N, self.T, self.z0, self.d = horizon, step_period, com_height, foot_separation
         self.limits, self.weights, self.settings, self.solver = limits, weights, settings, solver
+        self.closed_form = closed_form
         N = horizon
         A, B = transition(step_period, com_height)
         n = N + 2 * (N + 1)  # per axis
@@ -142,6 +149,9 @@ class FootstepMPC:
         # z indices of the plan's (N, 2) footsteps and (N + 1, 2) CoM positions: one gather each
         self._steps_index = np.stack([self._p, n + self._p], axis=1)
         self._com_index = np.stack([self._c, n + self._c], axis=1)
+        self._closed = _ClosedForm(self._H, self._C, rows, 2 + 2 * N, self._steps_index)
+        self._from_closed_form = False  # the last plan came from the closed form, not the solver
+        self.closed_form_plans = 0  # plans the closed form answered (the rest: the QP solver)
 
     def _shifted(self, z: np.ndarray) -> np.ndarray:
         """The previous solution one step later: P[i] <- P[i+1], c[i] <- c[i+1] (the last ones
@@ -200,19 +210,38 @@ class FootstepMPC:
             upper[row] += stance[axis]
             if fixed_next is not None:
                 lower[row] = upper[row] = fixed_next[axis]
-        if self._solver is None:
-            self._solver = make_problem(self.solver, self._H, q, self._C, lower, upper, self.settings)
-        else:
-            self._solver.update(q=q, l=lower, u=upper)
-            if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
-                # the plan moved one step on: the last plan, shifted, is the warm start and, should
-                # this step's solves fail, the plan (unshifted, its P[1] is the new stance foot)
-                self._last = self._shifted(self._last)
-                self._solver.warm_start(x=self._last)
+        moved_on = self._last_side is not None and stance_is_left != self._last_side and self._last is not None
         self._last_side = stance_is_left
+        z = self._closed_form_optimum(s1, q, lower, upper, fixed_next) if self.closed_form else None
+        if z is None:
+            if self._solver is None:
+                self._solver = make_problem(self.solver, self._H, q, self._C, lower, upper, self.settings)
+            else:
+                self._solver.update(q=q, l=lower, u=upper)
+                if moved_on:
+                    # the plan moved one step on: the last plan, shifted, is the warm start and,
+                    # should this step's solves fail, the plan (unshifted, its P[1] is the new
+                    # stance foot)
+                    self._last = self._shifted(self._last)
+                    self._solver.warm_start(x=self._last)
+                elif self._from_closed_form and self._last is not None:
+                    self._solver.warm_start(x=self._last)  # its own last iterate is older
         # reset the x reach rows for the next tick (they were offset by the stance in place)
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
+        self._from_closed_form = z is not None
+        if z is not None:
+            self._last = z
+            self.closed_form_plans += 1
+            return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), True)
         return self._solve(p_des)
+
+    def _closed_form_optimum(self, s1, q, lower, upper, fixed_next) -> np.ndarray | None:
+        """The QP's optimum z if no reach row binds there (``_ClosedForm``: the optimum of the
+        QP without them, which is the QP's if it keeps within their bounds), else None (then
+        the solver answers)."""
+        pinned = None if fixed_next is None else np.asarray(fixed_next, float)[:2]
+        z = self._closed.optimum(s1, q, pinned)
+        return z if self._closed.within(z, lower, upper) else None
 
     def _solve(self, p_des: np.ndarray) -> FootstepPlan:
         """Solve the set-up QP; keep its answer as the last plan. If it gives none, the last plan
@@ -230,6 +259,65 @@ class FootstepMPC:
             z = np.zeros(2 * n)
             z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
         return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved)
+
+
+class _ClosedForm:
+    """The straight footstep QP without its reach rows, solved once for every tick.
+
+    Without the reach rows the QP is min 1/2 z' H z + q' z subject to Eq. 10 (C_eq z = b, b =
+    [s_1, 0, ..] per axis: the state at this step's end, then the LIPM's transitions), whose
+    optimum is linear in the tick's data: z = Z [s_1 (x, y); q], from the KKT system
+    [[H, C_eq'], [C_eq, 0]] solved once for those right-hand sides (better conditioned than
+    the footsteps' condensed Hessian, whose entries grow as e^{2NT/tau}). With P[1] pinned to
+    f (x, y) two more equality rows: z = Y [s_1; q; f]. ``reach`` gives the reach rows' values
+    (P[1], P[i] - P[i-1], both axes), whose bounds the QP would hold.
+    """
+
+    def __init__(self, H: sp.csc_matrix, C: sp.csc_matrix, rows_axis: int, n_eq: int, steps: np.ndarray) -> None:
+        H, C = H.toarray(), C.toarray()
+        n, N = len(H), steps.shape[0]  # both axes; ``steps`` (N, 2): z indices of P[1..N]
+        eq_rows = np.concatenate([np.arange(n_eq), rows_axis + np.arange(n_eq)])
+        given = [0, 1, rows_axis, rows_axis + 1]  # s_1 of x, then of y, among C's rows
+        select = np.eye(n)
+        difference = np.eye(N) - np.eye(N, k=-1)
+        self.reach = np.vstack([difference @ select[steps[:, axis]] for axis in range(2)])  # (2N, n)
+        self.reach_rows = np.concatenate([axis * rows_axis + n_eq + np.arange(N) for axis in range(2)])
+        self.first = steps[0].copy()  # z indices of P[1] (x, y)
+        for pinned in (False, True):
+            eq = np.vstack([C[eq_rows], select[self.first]]) if pinned else C[eq_rows]
+            k = len(eq)
+            kkt = np.block([[H, eq.T], [eq, np.zeros((k, k))]])
+            # right-hand sides: s_1 (x, y: 4), q (n, as -q), then f (x, y: 2) when pinned
+            rhs = np.zeros((n + k, 4 + n + 2 * pinned))
+            rhs[n + np.searchsorted(eq_rows, given), np.arange(4)] = 1.0
+            rhs[:n, 4 : 4 + n] = -np.eye(n)
+            if pinned:
+                rhs[n + k - 2 :, 4 + n :] = np.eye(2)
+            sol = np.linalg.solve(kkt, rhs)[:n]
+            if pinned:
+                self.Y = sol
+            else:
+                self.Z = sol
+        self._data = np.empty(4 + n + 2)  # [s_1 x (c, cdot), s_1 y, q, f]
+
+    def optimum(self, s1: np.ndarray, q: np.ndarray, pinned: np.ndarray | None) -> np.ndarray:
+        """z at the optimum without the reach rows; ``s1`` (2, 2): rows c and cdot, columns x
+        and y; P[1] = ``pinned`` (x, y) if given."""
+        data = self._data
+        data[:4] = s1.T.reshape(-1)
+        data[4 : 4 + len(q)] = q
+        if pinned is None:
+            return self.Z @ data[: 4 + len(q)]
+        data[4 + len(q) :] = pinned
+        z = self.Y @ data
+        z[self.first] = pinned  # the pin exactly, not to rounding: its rows' bounds are equal
+        return z
+
+    def within(self, z: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """Whether z keeps within the reach rows' bounds (of the QP's ``lower``, ``upper``)."""
+        reach = self.reach @ z
+        rows = self.reach_rows
+        return not ((reach < lower.take(rows)).any() or (reach > upper.take(rows)).any())
 
 
 class TurningFootstepMPC(FootstepMPC):

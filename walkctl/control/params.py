@@ -221,6 +221,11 @@ class MpcParams:
     limits: FootstepLimits = param(FootstepLimits(), "", "kinematic reach")
     step_timing: StepTimingParams = param(StepTimingParams(), "", "step timing adaptation (off: the paper)")
     solver: QPSolver = param("osqp", "", "the footstep QP's solver: osqp (ADMM) or daqp (dual active set)")
+    # the same optimum as the QP's when no reach row binds (docs/controller.md), for a fraction
+    # of a solve; the solver answers the ticks where one does
+    closed_form: bool = param(
+        True, "", "straight walks: the footsteps in closed form (LIPM states eliminated) while no reach bound binds"
+    )
     # rho and its adaptation left at OSQP's defaults; polished, so the footsteps are the exact
     # optimum (benchmarks/bench_qp.py: within 1e-13 m of an exact reference) and not ADMM's
     # 1e-5 approximation, which at 0.6 m/s let the robot fall (docs/results.md)

@@ -110,6 +110,7 @@ class WalkController:
             params.mpc.weights,
             params.mpc.qp,
             params.mpc.solver,
+            params.mpc.closed_form,
             **extra,
         )
         self.timer = (
