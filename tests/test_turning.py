@@ -175,7 +175,9 @@ def test_turning_mpc_plans_the_same_steps_with_daqp() -> None:
     settings = type(MpcParams().qp)(eps_abs=1e-9, eps_rel=1e-9, max_iter=20000)
     plans = []
     for solver in ("osqp", "daqp"):
-        mpc = TurningFootstepMPC(5, T, Z0, D, settings=settings, solver=solver, foot_length=FOOT_LENGTH)
+        mpc = TurningFootstepMPC(
+            5, T, Z0, D, settings=settings, solver=solver, closed_form=False, foot_length=FOOT_LENGTH
+        )
         com, vel, stance = _state(0.1)
         for k in range(3):
             plan, _ = mpc.plan_turning(
@@ -183,3 +185,33 @@ def test_turning_mpc_plans_the_same_steps_with_daqp() -> None:
             )
         plans.append(plan.footsteps)
     np.testing.assert_allclose(plans[1], plans[0], atol=1e-7)
+
+
+@pytest.mark.parametrize("pin", [False, True])
+def test_turning_mpc_in_closed_form_plans_the_qps_optimum(pin: bool) -> None:
+    """On random turning states (some with a reach row binding in the turned feet's frames) the
+    closed form, with the solver where a row binds, plans what the exact QP solver plans."""
+    exact = TurningFootstepMPC(5, T, Z0, D, solver="daqp", closed_form=False, foot_length=FOOT_LENGTH)
+    closed = TurningFootstepMPC(5, T, Z0, D, solver="daqp", foot_length=FOOT_LENGTH)
+    rng = np.random.default_rng(5)
+    worst, binding, trials = {True: 0.0, False: 0.0}, 0, 300
+    for i in range(trials):
+        heading, left = rng.uniform(-math.pi, math.pi), bool(i % 2)
+        com, vel, stance = _state(heading)
+        vel = vel + rng.normal(0.0, 0.3, 2)
+        args = (com, vel, stance, heading, rng.uniform(0.0, 0.5), left, np.array([rng.uniform(-0.2, 0.5), 0.0]))
+        turn = (heading, rng.uniform(-0.6, 0.6))
+        fixed = exact.plan_turning(*args, *turn)[0].footsteps[0] + rng.normal(0.0, 0.02, 2) if pin else None
+        before = closed.closed_form_plans
+        (a, yaws_a), (b, yaws_b) = (
+            closed.plan_turning(*args, *turn, fixed_next=fixed),
+            exact.plan_turning(*args, *turn, fixed_next=fixed),
+        )
+        assert a.solved and b.solved and np.array_equal(yaws_a, yaws_b)
+        from_closed_form = closed.closed_form_plans > before
+        binding += not from_closed_form
+        difference = max(np.abs(a.footsteps - b.footsteps).max(), np.abs(a.predicted_com - b.predicted_com).max())
+        worst[from_closed_form] = max(worst[from_closed_form], difference)
+    # the closed form to rounding; where a row binds, DAQP from two warm starts (its path differs)
+    assert worst[True] < 1e-12 and worst[False] < 1e-8, worst
+    assert 0.05 * trials < binding < 0.95 * trials, binding  # both paths taken

@@ -167,7 +167,7 @@ def test_the_closed_form_plans_the_qps_optimum_and_leaves_binding_ticks_to_the_s
     exact = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp", closed_form=False)
     closed = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp")
     rng = np.random.default_rng(3)
-    worst, binding, trials = 0.0, 0, 300
+    worst, binding, trials = {True: 0.0, False: 0.0}, 0, 300
     for i in range(trials):
         left = bool(i % 2)
         stance = np.array([rng.normal(0.0, 0.05), 0.1 if left else -0.1])
@@ -179,10 +179,12 @@ def test_the_closed_form_plans_the_qps_optimum_and_leaves_binding_ticks_to_the_s
         assert a.solved and b.solved
         from_closed_form = closed.closed_form_plans > before
         binding += not from_closed_form
-        worst = max(worst, np.abs(a.footsteps - b.footsteps).max(), np.abs(a.predicted_com - b.predicted_com).max())
+        difference = max(np.abs(a.footsteps - b.footsteps).max(), np.abs(a.predicted_com - b.predicted_com).max())
+        worst[from_closed_form] = max(worst[from_closed_form], difference)
         if pin and from_closed_form:
             assert np.array_equal(a.footsteps[0], fixed)  # the pin itself, not to rounding
-    assert worst < 1e-9
+    # the closed form to rounding; where a row binds, DAQP from two warm starts (its path differs)
+    assert worst[True] < 1e-12 and worst[False] < 1e-8, worst
     assert 0.05 * trials < binding < 0.95 * trials, binding  # both paths taken
 
 

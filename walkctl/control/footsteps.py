@@ -210,30 +210,19 @@ class FootstepMPC:
             upper[row] += stance[axis]
             if fixed_next is not None:
                 lower[row] = upper[row] = fixed_next[axis]
-        moved_on = self._last_side is not None and stance_is_left != self._last_side and self._last is not None
-        self._last_side = stance_is_left
+        moved_on = self._moved_on(stance_is_left)
         z = self._closed_form_optimum(s1, q, lower, upper, fixed_next) if self.closed_form else None
         if z is None:
-            if self._solver is None:
-                self._solver = make_problem(self.solver, self._H, q, self._C, lower, upper, self.settings)
-            else:
-                self._solver.update(q=q, l=lower, u=upper)
-                if moved_on:
-                    # the plan moved one step on: the last plan, shifted, is the warm start and,
-                    # should this step's solves fail, the plan (unshifted, its P[1] is the new
-                    # stance foot)
-                    self._last = self._shifted(self._last)
-                    self._solver.warm_start(x=self._last)
-                elif self._from_closed_form and self._last is not None:
-                    self._solver.warm_start(x=self._last)  # its own last iterate is older
+            self._set_up_solver(q, lower, upper, moved_on)
         # reset the x reach rows for the next tick (they were offset by the stance in place)
         lower[2 + 2 * N : m], upper[2 + 2 * N : m] = -lim.backward, lim.forward
-        self._from_closed_form = z is not None
-        if z is not None:
-            self._last = z
-            self.closed_form_plans += 1
-            return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), True)
-        return self._solve(p_des)
+        return self._solve(p_des) if z is None else self._closed_form_plan(z)
+
+    def _moved_on(self, stance_is_left: bool) -> bool:
+        """Whether the stance switched since the last plan (a touchdown); records this one."""
+        moved_on = self._last_side is not None and stance_is_left != self._last_side and self._last is not None
+        self._last_side = stance_is_left
+        return moved_on
 
     def _closed_form_optimum(self, s1, q, lower, upper, fixed_next) -> np.ndarray | None:
         """The QP's optimum z if no reach row binds there (``_ClosedForm``: the optimum of the
@@ -242,6 +231,28 @@ class FootstepMPC:
         pinned = None if fixed_next is None else np.asarray(fixed_next, float)[:2]
         z = self._closed.optimum(s1, q, pinned)
         return z if self._closed.within(z, lower, upper) else None
+
+    def _closed_form_plan(self, z: np.ndarray) -> FootstepPlan:
+        self._last, self._from_closed_form = z, True
+        self.closed_form_plans += 1
+        return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), True)
+
+    def _set_up_solver(self, q, lower, upper, moved_on: bool, Ax: np.ndarray | None = None) -> None:
+        """Hand the solver this tick's QP (``Ax``: the constraint matrix's values, if they
+        change), warm-started where its own last iterate is not the best start."""
+        from_closed_form, self._from_closed_form = self._from_closed_form, False
+        if self._solver is None:
+            A = self._C if Ax is None else self._pattern.matrix(Ax)
+            self._solver = make_problem(self.solver, self._H, q, A, lower, upper, self.settings)
+            return
+        self._solver.update(q=q, l=lower, u=upper, **({} if Ax is None else {"Ax": Ax}))
+        if moved_on:
+            # the plan moved one step on: the last plan, shifted, is the warm start and, should
+            # this step's solves fail, the plan (unshifted, its P[1] is the new stance foot)
+            self._last = self._shifted(self._last)
+            self._solver.warm_start(x=self._last)
+        elif from_closed_form and self._last is not None:
+            self._solver.warm_start(x=self._last)  # the solver's own last iterate is older
 
     def _solve(self, p_des: np.ndarray) -> FootstepPlan:
         """Solve the set-up QP; keep its answer as the last plan. If it gives none, the last plan
@@ -341,6 +352,8 @@ class TurningFootstepMPC(FootstepMPC):
       inner corner clear of the other foot.
 
     With omega = 0 and psi = 0 it plans the straight walk of ``FootstepMPC`` (up to rounding).
+    The closed form (``closed_form``) is the straight MPC's: the equality rows and the Hessian are
+    the same, only the reach rows checked are this tick's.
     """
 
     def __init__(self, *args, foot_length: float = 0.26, **kwargs) -> None:
@@ -361,6 +374,7 @@ class TurningFootstepMPC(FootstepMPC):
         self._dense = C
         self._ax = np.zeros(len(self._pattern.rows))
         self._C = self._pattern.matrix(self._pattern.values(C, self._ax.copy()))
+        self._check_rows = {False: np.concatenate([along, lateral]), True: np.concatenate([along[1:], lateral[1:]])}
         self._mid_offsets = (np.arange(N + 1) - 0.5) * self.T  # phi_j: j = 0..N
         self._touchdown_offsets = np.arange(N + 1) * self.T  # theta_i, i = 1..N+1: + t_r
 
@@ -442,14 +456,17 @@ class TurningFootstepMPC(FootstepMPC):
             lower[along[0]] = upper[along[0]] = c[0] * fx + s[0] * fy
             lower[lateral[0]] = upper[lateral[0]] = -s[0] * fx + c[0] * fy
         self._pattern.values(dense, self._ax)
-        if self._solver is None:
-            self._solver = make_problem(
-                self.solver, self._H, q, self._pattern.matrix(self._ax), lower, upper, self.settings
-            )
-        else:
-            self._solver.update(q=q, l=lower, u=upper, Ax=self._ax)
-            if self._last_side is not None and stance_is_left != self._last_side and self._last is not None:
-                self._last = self._shifted(self._last)  # as in ``plan``
-                self._solver.warm_start(x=self._last)
-        self._last_side = stance_is_left
-        return self._solve(p_des), theta[:N].copy()
+        moved_on = self._moved_on(stance_is_left)
+        z = None
+        if self.closed_form:  # as in ``plan``, with this tick's reach rows
+            z = self._closed.optimum(s1, q, None if fixed_next is None else np.asarray(fixed_next, float)[:2])
+            # pinned, P[1] is the pin exactly: its two rows hold by construction (their bounds
+            # are its rotated coordinates, which the rows' product would give only to rounding)
+            rows = self._check_rows[fixed_next is not None]
+            reach = dense[rows] @ z
+            if (reach < lower.take(rows)).any() or (reach > upper.take(rows)).any():
+                z = None
+        if z is None:
+            self._set_up_solver(q, lower, upper, moved_on, Ax=self._ax)
+            return self._solve(p_des), theta[:N].copy()
+        return self._closed_form_plan(z), theta[:N].copy()

@@ -224,7 +224,7 @@ class MpcParams:
     # the same optimum as the QP's when no reach row binds (docs/controller.md), for a fraction
     # of a solve; the solver answers the ticks where one does
     closed_form: bool = param(
-        True, "", "straight walks: the footsteps in closed form (LIPM states eliminated) while no reach bound binds"
+        True, "", "the footsteps in closed form (the QP without its reach rows) on ticks where no reach row binds"
     )
     # rho and its adaptation left at OSQP's defaults; polished, so the footsteps are the exact
     # optimum (benchmarks/bench_qp.py: within 1e-13 m of an exact reference) and not ADMM's
