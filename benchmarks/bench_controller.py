@@ -1,7 +1,10 @@
 """Time per control tick (MPC, WBC, both), and the closed loop's real-time factor, simulator
 share and recorder cost, beside the speed targets.
 
-    python benchmarks/bench_controller.py [--seconds 10]
+    python benchmarks/bench_controller.py [--seconds 10] [--set PATH=VALUE ...]
+
+``--set`` applies to every run (the recorded ones, the replays' controllers and the closed loop),
+e.g. ``--set controller.mpc.closed_form=true``.
 
 The controller is fed the observations recorded from a real closed-loop walk at 0.4 m/s (and
 a standing run), so its timings are those of a run without the simulator's cost. Then walk.yaml
@@ -90,22 +93,25 @@ def closed_loop(exp, recording: Path | None) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="on every run")
     args = parser.parse_args()
-    print(f"controller tick, {args.seconds:g} s of recorded states each [ms]")
+    print(f"controller tick, {args.seconds:g} s of recorded states each [ms]" + "".join(f"; {o}" for o in args.set))
     print(f"{'run':22s} {'part':5s} {'mean':>7s} {'p50':>7s} {'p99':>7s}")
     walk_tick = None
     for name, experiment, overrides in (
         ("stand", "stand.yaml", ()),
         ("walk 0.4 m/s", "walk.yaml", (V_REF,)),
     ):
-        observations, exp = record_observations(str(ROOT / "experiments" / experiment), args.seconds, *overrides)
+        observations, exp = record_observations(
+            str(ROOT / "experiments" / experiment), args.seconds, *overrides, *args.set
+        )
         times = replay(observations, exp)
         for part in ("mpc", "wbc", "tick"):
             print(f"{name:22s} {part:5s} {stats(times[part])}")
         walk_tick = times["tick"]
 
     print("\nclosed loop (simulator + controller), walk 0.4 m/s")
-    exp = load_experiment(ROOT / "experiments" / "walk.yaml", [V_REF, f"duration={args.seconds}"])
+    exp = load_experiment(ROOT / "experiments" / "walk.yaml", [V_REF, *args.set, f"duration={args.seconds}"])
     runs = {}
     for label, recording in (("recording off", None), ("recording on", Path(tempfile.mkdtemp()) / "bench.rrd")):
         r = runs[label] = closed_loop(exp, recording)

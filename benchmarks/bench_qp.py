@@ -5,8 +5,9 @@ variants) and DAQP, each against an exact reference.
 
 1. Capture: one closed-loop run (experiments/push.yaml, 0.4 m/s, its pushes replaced by one
    lateral push at ``--push-start`` on the pelvis, ``--seconds`` long), with the default
-   controller (OSQP, today's settings) but the footstep MPC's closed form off
-   (``controller.mpc.closed_form=false``), so that every plan is a QP of the capture. Wrappers
+   controller (OSQP, today's settings) and the footstep MPC's closed form off whatever
+   ``--set`` says (``controller.mpc.closed_form=false``, the default), so that every plan is a
+   QP of the capture. Wrappers
    around ``make_problem`` of walkctl/control/qp.py and walkctl/control/footsteps.py record
    every call the controller makes to its QP problems
    (set-up data, ``update(q, l, u, Px, Ax)``, ``warm_start``, ``solve``), and a wrapper on
@@ -32,9 +33,10 @@ variants) and DAQP, each against an exact reference.
    as exact but would make DAQP's difference zero by construction.
 
 Rows: OSQP with the captured run's settings ("project": the defaults, or what ``--set`` made
-them, a column scale included; its MPC is the default, the closed form first and OSQP on the
-QPs where a reach row binds, ``ClosedFormFirst``; "osqp, every MPC QP" replays the captured
-run's own sequence), then with one setting
+them, a column scale included; the replay is that run's own sequence; "osqp, MPC closed
+form" the same but the footstep QPs as ``controller.mpc.closed_form=true`` answers them: the
+closed form first and OSQP on the QPs where a reach row binds, ``ClosedFormFirst``), then with
+one setting
 changed (the whole-body QP's eps alone, or its wrenches in kN and kN m, alone and with OSQP's
 adaptive_rho_tolerance 2, or polishing / the rho adaptation on both QPs), then DAQP. The QPs
 are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is inside the
@@ -109,7 +111,7 @@ class _Recorder:
 
 
 class ClosedFormFirst:
-    """The footstep MPC as the controller runs it by default (``FootstepMPC._closed_form_optimum``):
+    """The footstep MPC as ``controller.mpc.closed_form=true`` runs it (``FootstepMPC._closed_form_optimum``):
     from the captured data (q, l, u), the closed form where no reach row binds, else ``inner``
     (brought up to date and, after closed-form ticks, warm-started from the last of them)."""
 
@@ -150,12 +152,13 @@ class ClosedFormFirst:
 def capture(seconds: float, push_start: float, push: float, extra: list[str] | None = None) -> dict:
     """The QPs of one closed-loop run (step 1 of the module docstring)."""
     overrides = [
-        "controller.mpc.closed_form=false",
         f"duration={seconds}",
         "controller.v_ref=[0.4,0.0]",
         f"perturbations.pushes=[{{start: {push_start}, duration: 0.5, force: [0.0, {push}, 0.0], link: pelvis}}]",
     ]
-    exp = load_experiment(ROOT / "experiments" / "push.yaml", [*overrides, *(extra or [])])
+    exp = load_experiment(
+        ROOT / "experiments" / "push.yaml", [*overrides, *(extra or []), "controller.mpc.closed_form=false"]
+    )
     recorders: list[_Recorder] = []
     mpc_recorders: list[_Recorder] = []
     make_wbc, make_mpc = qp_module.make_problem, footsteps_module.make_problem
@@ -341,11 +344,11 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale, mpc) ->
         return (wbc_osqp(wbc, scale), lambda *d: OSQPProblem(*d, mpc))
 
     return {
-        "osqp (project)": (
+        "osqp (project)": (wbc_osqp(wbc_qp, run_scale), lambda *d: OSQPProblem(*d, mpc_qp)),
+        "osqp, MPC closed form": (
             wbc_osqp(wbc_qp, run_scale),
             lambda *d: ClosedFormFirst(mpc, lambda *e: OSQPProblem(*e, mpc_qp), *d),
         ),
-        "osqp, every MPC QP": (wbc_osqp(wbc_qp, run_scale), lambda *d: OSQPProblem(*d, mpc_qp)),
         # the whole-body QP's tolerance alone (the footstep QP is polished: exact already)
         "osqp WBC eps 1e-6": osqp(wbc_only=True, eps_abs=1e-6, eps_rel=1e-6),
         "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
@@ -428,7 +431,7 @@ def main() -> None:
     for name, (make_wbc, make_mpc) in rows.items():
         t_wbc, r_wbc = replay(wbc_rec, make_wbc)
         t_mpc, r_mpc = replay(mpc_rec, make_mpc, mpc._shifted)
-        if name == "osqp, every MPC QP":  # the replay is the run's own sequence: the same answers, bitwise
+        if name == "osqp (project)":  # the replay is the run's own sequence: the same answers, bitwise
             identical = all(
                 (r.x is None and c["x"] is None)
                 or (r.x is not None and c["x"] is not None and np.array_equal(r.x, c["x"]))
@@ -452,7 +455,7 @@ def main() -> None:
         )
         ds, ss = np.nanmax(np.where(double, dtau, np.nan)), np.nanmax(np.where(~double, dtau, np.nan))
         by_support.append((name, ds, ss))
-    print(f"\nthe 'osqp, every MPC QP' replay gives the run's own solutions bitwise: {identical}")
+    print(f"\nthe OSQP (project) replay gives the run's own solutions bitwise: {identical}")
     print("\nWBC dtau max by support [N m] (! where they differ more than tenfold, above 1e-3 N m)")
     print(f"{'solver':24s} {'double':>9s} {'single':>9s}")
     for name, ds, ss in by_support:

@@ -192,7 +192,7 @@ def test_turning_mpc_in_closed_form_plans_the_qps_optimum(pin: bool) -> None:
     """On random turning states (some with a reach row binding in the turned feet's frames) the
     closed form, with the solver where a row binds, plans what the exact QP solver plans."""
     exact = TurningFootstepMPC(5, T, Z0, D, solver="daqp", closed_form=False, foot_length=FOOT_LENGTH)
-    closed = TurningFootstepMPC(5, T, Z0, D, solver="daqp", foot_length=FOOT_LENGTH)
+    closed = TurningFootstepMPC(5, T, Z0, D, solver="daqp", closed_form=True, foot_length=FOOT_LENGTH)
     rng = np.random.default_rng(5)
     worst, binding, trials = {True: 0.0, False: 0.0}, 0, 300
     for i in range(trials):

@@ -165,7 +165,7 @@ def test_the_closed_form_plans_the_qps_optimum_and_leaves_binding_ticks_to_the_s
     closed-form MPC plans what the exact QP solver (DAQP) plans, to rounding: from its closed
     form where no reach row binds, from the solver where one does."""
     exact = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp", closed_form=False)
-    closed = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp")
+    closed = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp", closed_form=True)
     rng = np.random.default_rng(3)
     worst, binding, trials = {True: 0.0, False: 0.0}, 0, 300
     for i in range(trials):

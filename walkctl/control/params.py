@@ -222,9 +222,10 @@ class MpcParams:
     step_timing: StepTimingParams = param(StepTimingParams(), "", "step timing adaptation (off: the paper)")
     solver: QPSolver = param("osqp", "", "the footstep QP's solver: osqp (ADMM) or daqp (dual active set)")
     # the same optimum as the QP's when no reach row binds (docs/controller.md), for a fraction
-    # of a solve; the solver answers the ticks where one does
+    # of a solve; the solver answers the ticks where one does. Off by default: measured as the
+    # default it was lower on five suite rows and higher on five (docs/results.md)
     closed_form: bool = param(
-        True, "", "the footsteps in closed form (the QP without its reach rows) on ticks where no reach row binds"
+        False, "", "the footsteps in closed form (the QP without its reach rows) on ticks where no reach row binds"
     )
     # rho and its adaptation left at OSQP's defaults; polished, so the footsteps are the exact
     # optimum (benchmarks/bench_qp.py: within 1e-13 m of an exact reference) and not ADMM's
