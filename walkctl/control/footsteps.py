@@ -233,6 +233,7 @@ class FootstepMPC:
         return z if self._closed.within(z, lower, upper) else None
 
     def _closed_form_plan(self, z: np.ndarray) -> FootstepPlan:
+        """The plan of the closed form's z (always solved), kept as the last plan."""
         self._last, self._from_closed_form = z, True
         self.closed_form_plans += 1
         return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), True)
@@ -273,7 +274,8 @@ class FootstepMPC:
 
 
 class _ClosedForm:
-    """The straight footstep QP without its reach rows, solved once for every tick.
+    """The footstep QP without its reach rows (straight or turning: they share the rest),
+    solved once for every tick.
 
     Without the reach rows the QP is min 1/2 z' H z + q' z subject to Eq. 10 (C_eq z = b, b =
     [s_1, 0, ..] per axis: the state at this step's end, then the LIPM's transitions), whose

@@ -222,8 +222,8 @@ class MpcParams:
     step_timing: StepTimingParams = param(StepTimingParams(), "", "step timing adaptation (off: the paper)")
     solver: QPSolver = param("osqp", "", "the footstep QP's solver: osqp (ADMM) or daqp (dual active set)")
     # the same optimum as the QP's when no reach row binds (docs/controller.md), for a fraction
-    # of a solve; the solver answers the ticks where one does. Off by default: measured as the
-    # default it was lower on five suite rows and higher on five (docs/results.md)
+    # of a solve; the solver answers the ticks where one does. Off by default: not shown "no
+    # worse" on the suite (docs/results.md)
     closed_form: bool = param(
         False, "", "the footsteps in closed form (the QP without its reach rows) on ticks where no reach row binds"
     )
