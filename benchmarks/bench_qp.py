@@ -116,7 +116,7 @@ class ClosedFormFirst:
     (brought up to date and, after closed-form ticks, warm-started from the last of them)."""
 
     def __init__(self, mpc, make_inner, P, q, A, lower, upper) -> None:
-        self.closed, self.m, self.first = mpc._closed, mpc._rows_axis, 2 + 2 * mpc.N
+        self.closed, self.within, self.m, self.first = mpc._closed, mpc._within_reach, mpc._rows_axis, 2 + 2 * mpc.N
         self.inner = make_inner(P, q, A, lower, upper)
         self.q, self.lower, self.upper = q, lower, upper
         self.inner_current, self.last, self.warm = True, None, None
@@ -137,7 +137,7 @@ class ClosedFormFirst:
         s1 = np.array([[lower[0], lower[m]], [lower[1], lower[m + 1]]])
         pin = lower[row] == upper[row] and lower[m + row] == upper[m + row]
         z = self.closed.optimum(s1, self.q, np.array([lower[row], lower[m + row]]) if pin else None)
-        if self.closed.within(z, lower, upper):
+        if self.within(z, lower, upper, pin):
             self.last, self.warm = z, None
             return qp_module.QPResult(qp_module.QPStatus.SOLVED, "closed form", 0, z.copy())
         if not self.inner_current:

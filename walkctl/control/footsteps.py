@@ -228,9 +228,13 @@ class FootstepMPC:
         """The QP's optimum z if no reach row binds there (``_ClosedForm``: the optimum of the
         QP without them, which is the QP's if it keeps within their bounds), else None (then
         the solver answers)."""
-        pinned = None if fixed_next is None else np.asarray(fixed_next, float)[:2]
-        z = self._closed.optimum(s1, q, pinned)
-        return z if self._closed.within(z, lower, upper) else None
+        z = self._closed.optimum(s1, q, None if fixed_next is None else np.asarray(fixed_next, float)[:2])
+        return z if self._within_reach(z, lower, upper, fixed_next is not None) else None
+
+    def _within_reach(self, z: np.ndarray, lower: np.ndarray, upper: np.ndarray, pinned: bool) -> bool:
+        """Whether z keeps within the reach rows' bounds (of the QP's ``lower``, ``upper``).
+        Pinned, P[1]'s rows are checked too: z holds the pin exactly, and their bounds are it."""
+        return _within(self._closed.reach @ z, self._closed.reach_rows, lower, upper)
 
     def _closed_form_plan(self, z: np.ndarray) -> FootstepPlan:
         """The plan of the closed form's z (always solved), kept as the last plan."""
@@ -326,11 +330,10 @@ class _ClosedForm:
         z[self.first] = pinned  # the pin exactly, not to rounding: its rows' bounds are equal
         return z
 
-    def within(self, z: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
-        """Whether z keeps within the reach rows' bounds (of the QP's ``lower``, ``upper``)."""
-        reach = self.reach @ z
-        rows = self.reach_rows
-        return not ((reach < lower.take(rows)).any() or (reach > upper.take(rows)).any())
+
+def _within(values: np.ndarray, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Whether the constraint rows ``rows`` of a point, ``values``, keep within their bounds."""
+    return not ((values < lower.take(rows)).any() or (values > upper.take(rows)).any())
 
 
 class TurningFootstepMPC(FootstepMPC):
@@ -379,6 +382,13 @@ class TurningFootstepMPC(FootstepMPC):
         self._check_rows = {False: np.concatenate([along, lateral]), True: np.concatenate([along[1:], lateral[1:]])}
         self._mid_offsets = (np.arange(N + 1) - 0.5) * self.T  # phi_j: j = 0..N
         self._touchdown_offsets = np.arange(N + 1) * self.T  # theta_i, i = 1..N+1: + t_r
+
+    def _within_reach(self, z: np.ndarray, lower: np.ndarray, upper: np.ndarray, pinned: bool) -> bool:
+        """As the straight MPC's, with this tick's reach rows. Pinned, P[1] is the pin exactly:
+        its two rows hold by construction (their bounds are its rotated coordinates, which the
+        rows' product would give only to rounding), so they are left out."""
+        rows = self._check_rows[pinned]
+        return _within(self._dense[rows] @ z, rows, lower, upper)
 
     def plan_turning(
         self,
@@ -459,15 +469,7 @@ class TurningFootstepMPC(FootstepMPC):
             lower[lateral[0]] = upper[lateral[0]] = -s[0] * fx + c[0] * fy
         self._pattern.values(dense, self._ax)
         moved_on = self._moved_on(stance_is_left)
-        z = None
-        if self.closed_form:  # as in ``plan``, with this tick's reach rows
-            z = self._closed.optimum(s1, q, None if fixed_next is None else np.asarray(fixed_next, float)[:2])
-            # pinned, P[1] is the pin exactly: its two rows hold by construction (their bounds
-            # are its rotated coordinates, which the rows' product would give only to rounding)
-            rows = self._check_rows[fixed_next is not None]
-            reach = dense[rows] @ z
-            if (reach < lower.take(rows)).any() or (reach > upper.take(rows)).any():
-                z = None
+        z = self._closed_form_optimum(s1, q, lower, upper, fixed_next) if self.closed_form else None
         if z is None:
             self._set_up_solver(q, lower, upper, moved_on, Ax=self._ax)
             return self._solve(p_des), theta[:N].copy()
