@@ -110,6 +110,8 @@ def test_walks_forward_at_0_3_m_s() -> None:
     assert abs(summary["distance"][1]) < 0.3
     assert summary["max_torque_ratio"] <= 1.0
     assert np.isfinite(summary["tick_ms"]["mean"])
+    # on a calm walk every footstep plan is the footstep QP's solution
+    assert summary["mpc_unconverged_ticks"] == 0 and summary["mpc_held_ticks"] == 0
 
 
 def test_the_experiment_chooses_the_robot_model(tmp_path: Path, monkeypatch) -> None:

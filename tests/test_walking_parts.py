@@ -10,7 +10,7 @@ import pytest
 from walkctl.control.footsteps import FootstepMPC, FootstepWeights
 from walkctl.control.gait import Gait, Mode, StepClock
 from walkctl.control.lipm import GRAVITY, acceleration, transition
-from walkctl.control.params import FootstepLimits, StepTimingParams
+from walkctl.control.params import FootstepLimits, QPSettings, StepTimingParams
 from walkctl.control.regulators import SpeedRegulator
 from walkctl.control.step_timing import StepTimer
 from walkctl.control.swing import SwingArc
@@ -186,6 +186,34 @@ def test_the_closed_form_plans_the_qps_optimum_and_leaves_binding_ticks_to_the_s
     # the closed form to rounding; where a row binds, DAQP from two warm starts (its path differs)
     assert worst[True] < 1e-12 and worst[False] < 1e-8, worst
     assert 0.05 * trials < binding < 0.95 * trials, binding  # both paths taken
+
+
+def test_a_plan_says_where_it_came_from_and_osqp_gives_up_on_a_catching_step() -> None:
+    """``FootstepPlan.source``. The state is a catching step's first tick, logged from a walk
+    pushed sideways (59.38 N for 0.5 s, the suite's row to the right): the default OSQP
+    footstep QP (400 iterations) ends there with a spurious verdict, primal infeasible
+    (inaccurate), though the QP is feasible (DAQP solves it). The MPC then holds its last
+    plan (bitwise) or, with none yet, plans the footsteps at P_des; out of iterations it plans
+    the solver's last iterate."""
+    com = np.array([2.23767139041236, -0.10646419710543298])
+    velocity = np.array([0.5713803254215547, -0.07364720627776108])
+    stance = np.array([2.398010233690436, -0.004284734073487481])
+    v_command = np.array([0.4736109486504685, 0.14259107464472254])  # the speed regulator's
+    catching = (com, velocity, stance, 0.5, True, v_command)
+    calm = (np.zeros(2), np.array([0.3, -0.1]), np.array([0.0, 0.1]), 0.3, True, np.array([0.4, 0.0]))
+    mpc = FootstepMPC(5, 0.5, 1.05, 0.25)
+    first = mpc.plan(*calm)
+    assert first.source == "solved" and first.solved
+    held = mpc.plan(*catching)  # the same stance: no shift
+    assert held.source == "held" and not held.solved and np.array_equal(held.footsteps, first.footsteps)
+    fresh = FootstepMPC(5, 0.5, 1.05, 0.25).plan(*catching)
+    p_des = stance + np.outer(0.5 * np.arange(1, 6), v_command) + np.outer(np.arange(1, 6) % 2, [0.0, -0.25])
+    assert fresh.source == "desired" and np.allclose(fresh.footsteps, p_des, atol=1e-12)
+    exact = FootstepMPC(5, 0.5, 1.05, 0.25, solver="daqp").plan(*catching)
+    assert exact.source == "solved" and exact.solved
+    assert np.linalg.norm(exact.footsteps[0] - stance) > 0.1  # a real step, not the stance foot
+    short = FootstepMPC(5, 0.5, 1.05, 0.25, settings=QPSettings(max_iter=10, polish=False)).plan(*catching)
+    assert short.source == "unconverged" and not short.solved and np.isfinite(short.footsteps).all()
 
 
 def test_swing_arc_starts_and_ends_at_rest_at_the_right_places() -> None:

@@ -190,6 +190,10 @@ class Summary:
     # the largest slack over those ticks: stance feet's acceleration rows [m/s^2 or rad/s^2],
     # joint-range rows [rad/s^2]
     qp_max_slack: dict[str, float] = field(default_factory=lambda: {"contact_acceleration": 0.0, "joint_range": 0.0})
+    # walking ticks whose footstep plan is not the footstep QP's solution: the solver's last
+    # iterate (it ran out of iterations), or the last plan held (it gave no usable answer)
+    mpc_unconverged_ticks: int = 0
+    mpc_held_ticks: int = 0
     pushes: list[dict[str, Any]] = field(default_factory=list)  # as they began: PushSchedule
     recording: str | None = None
     metrics: dict[str, Any] | None = None  # the scalar indicators (walkctl/metrics.py), None when off
@@ -325,6 +329,12 @@ class ClosedLoop:
                 wbc.add(out.wbc_ms)
                 if out.qp_backup:
                     summary.qp_backup_ticks += 1
+                plan_source = out.mpc_plan
+                if plan_source is not None and plan_source != "solved":
+                    if plan_source == "unconverged":
+                        summary.mpc_unconverged_ticks += 1
+                    else:  # "held", or "desired" (no plan yet)
+                        summary.mpc_held_ticks += 1
                 if out.qp_failed:
                     summary.qp_failures += 1
                 elif out.qp_slack is not None:

@@ -42,6 +42,11 @@ class FootstepPlan:
     footsteps: np.ndarray  # (N, 2) P[1..N] in the world [m]
     predicted_com: np.ndarray  # (N + 1, 2) c[1..N+1]
     solved: bool
+    # where the plan came from: "solved" (the QP's solution, or the closed form's optimum);
+    # "unconverged" (the solver ran out of iterations: its last iterate); "held" (the solver
+    # gave no usable answer, e.g. a spurious infeasibility verdict: the last plan, shifted at
+    # a touchdown); "desired" (no plan yet either: the footsteps at P_des)
+    source: str = "solved"
 
 
 class FootstepMPC:
@@ -269,12 +274,13 @@ class FootstepMPC:
         if usable:  # an unconverged ADMM iterate (max_iter) is still a better plan than a stale one
             z = x  # a fresh array from the solver (OSQPProblem.solve, DAQPProblem.solve)
             self._last = z
+            source = "solved" if solved else "unconverged"
         elif self._last is not None:
-            z = self._last
+            z, source = self._last, "held"
         else:
-            z = np.zeros(2 * n)
+            z, source = np.zeros(2 * n), "desired"
             z[self._p], z[n + self._p] = p_des[:, 0], p_des[:, 1]
-        return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved)
+        return FootstepPlan(z.take(self._steps_index), z.take(self._com_index), solved, source)
 
 
 class _ClosedForm:

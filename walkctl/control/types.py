@@ -32,6 +32,9 @@ class ControlOutput:
     # (stance feet's acceleration rows [m/s^2 or rad/s^2], joint-range rows [rad/s^2])
     qp_slack: tuple[float, float] | None = None
     qp_backup: bool = False  # the whole-body QP's answer came from its backup solver
+    # walking ticks: where the footstep plan came from (``FootstepPlan.source``: "solved",
+    # "unconverged", "held", "desired"); None on ticks without a plan
+    mpc_plan: str | None = None
     # the whole-body QP's qdd (Pinocchio v order, the base's in its own frame, the upper body
     # at 0) [m/s^2, rad/s^2]: what the controller expects its torques to do this tick
     joint_accelerations: np.ndarray | None = None

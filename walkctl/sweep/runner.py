@@ -338,6 +338,8 @@ class SweepRunner:
             "qp_failures": summary["qp_failures"],
             "qp_slack_ticks": summary.get("qp_slack_ticks", 0),
             "qp_backup_ticks": summary.get("qp_backup_ticks", 0),
+            "mpc_unconverged_ticks": summary.get("mpc_unconverged_ticks", 0),
+            "mpc_held_ticks": summary.get("mpc_held_ticks", 0),
             "metrics": trial_metrics(summary.get("metrics")),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }

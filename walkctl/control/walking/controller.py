@@ -427,6 +427,7 @@ class WalkController:
             qp_failed=not result.solved,
             qp_slack=result.slack if result.solved else None,
             qp_backup=result.backup,
+            mpc_plan=self._plan.source if planned is not None else None,
             joint_accelerations=result.joint_accelerations,
             v_ref=self._v_command.copy(),
             planned_footsteps_in_world=planned,
