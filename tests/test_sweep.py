@@ -356,6 +356,34 @@ def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> 
     assert "1-seed limit" not in text_table([RowResult(one, 1.0, (1.0, 2.0), "bracketed", [])])
 
 
+def test_the_report_flags_a_limit_held_with_unsolved_footstep_plans() -> None:
+    """A limit whose passing trials had footstep plans that were not the footstep QP's solution
+    (the summary's ``mpc_unconverged_ticks``, ``mpc_held_ticks``) says so in the table's note and
+    in limits.json, with the most of each over the trials at that value; trials without the
+    counts (an older walkctl's) and clean limits add nothing."""
+    from walkctl.sweep.report import _row_dict, markdown_table, text_table, unsolved_plans_at_limit
+    from walkctl.sweep.runner import RowResult
+    from walkctl.sweep.suite import load_suite
+
+    row = load_suite(EXPERIMENTS / "tolerance.yaml", []).rows[0]
+    counts = {(1.0, 0): (0, 0), (2.0, 0): (660, 494), (2.0, 1): (12, 900), (3.0, 0): (5, 7000)}
+    trials = [
+        {"value": v, "seed": k, "survived": v < 3, "mpc_unconverged_ticks": u, "mpc_held_ticks": h}
+        for (v, k), (u, h) in counts.items()
+    ]
+    flagged = RowResult(row, 2.0, (2.0, 3.0), "bracketed", trials)
+    assert unsolved_plans_at_limit(flagged) == (660, 900)  # the failing value's 7000 is not the limit's
+    note = "footstep plans not solved at the limit: 660 unconverged, 900 held ticks"
+    assert note in text_table([flagged]) and note in markdown_table([flagged])
+    assert _row_dict(flagged)["mpc_plans_at_limit"] == {"unconverged_ticks": 660, "held_ticks": 900}
+    clean = RowResult(row, 1.0, (1.0, 2.0), "bracketed", trials)
+    assert unsolved_plans_at_limit(clean) == (0, 0) and "not solved" not in text_table([clean])
+    old = RowResult(row, 1.0, (1.0, 2.0), "bracketed", [{"value": 1.0, "seed": 0, "survived": True}])
+    assert unsolved_plans_at_limit(old) is None and _row_dict(old)["mpc_plans_at_limit"] is None
+    below = RowResult(row, None, (None, 1.0), "below low", trials)
+    assert unsolved_plans_at_limit(below) is None
+
+
 def test_a_trial_keeps_the_run_s_scalar_margins() -> None:
     """Issue #16: a limit or a map can be read with margins: each trial keeps the summary's
     scalar metrics (not the per-joint torque RMS); a run without metrics keeps null."""

@@ -50,6 +50,27 @@ def single_seed_limit(result: RowResult) -> float | None:
     return max(below) if below else None
 
 
+def unsolved_plans_at_limit(result: RowResult) -> tuple[int, int] | None:
+    """(unconverged, held): the most walking ticks, over the trials at the row's passing value,
+    whose footstep plan was not the footstep QP's solution (the trials' ``mpc_unconverged_ticks``
+    and ``mpc_held_ticks``). None without a passing value or where its trials do not carry the
+    counts (trials of an older walkctl)."""
+    passing = result.bracket[0]
+    if passing is None:
+        return None
+    at_limit = [t for t in result.trials if float(t["value"]) == float(passing) and "mpc_held_ticks" in t]
+    if not at_limit:
+        return None
+    return max(t["mpc_unconverged_ticks"] for t in at_limit), max(t["mpc_held_ticks"] for t in at_limit)
+
+
+def _unsolved_note(result: RowResult) -> str:
+    counts = unsolved_plans_at_limit(result)
+    if counts is None or not any(counts):
+        return ""
+    return f"footstep plans not solved at the limit: {counts[0]} unconverged, {counts[1]} held ticks"
+
+
 def _several_seeds(results: list[RowResult]) -> bool:
     return any(len(r.row.seeds) > 1 for r in results)
 
@@ -88,7 +109,8 @@ def table_rows(results: list[RowResult]) -> list[list[str]]:
         ]
         if _several_seeds(results):
             cells += [str(len(r.row.seeds)), _num(single_seed_limit(r))]
-        cells.append(", ".join(x for x in (r.status if r.status != "bracketed" else "", verdict) if x))
+        notes = (r.status if r.status != "bracketed" else "", verdict, _unsolved_note(r))
+        cells.append(", ".join(x for x in notes if x))
         out.append(cells)
     return out
 
@@ -127,6 +149,11 @@ def _row_dict(result: RowResult) -> dict:
         **result.as_dict(),
         "survival": [{"value": v, "survived": k, "tried": n} for v, k, n in survival_by_value(result)],
         "single_seed_limit": single_seed_limit(result),
+        "mpc_plans_at_limit": (
+            None
+            if (counts := unsolved_plans_at_limit(result)) is None
+            else {"unconverged_ticks": counts[0], "held_ticks": counts[1]}
+        ),
     }
 
 
