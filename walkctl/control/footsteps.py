@@ -34,6 +34,7 @@ import scipy.sparse as sp
 from walkctl.control.lipm import time_constant, transition
 from walkctl.control.params import FootstepLimits, FootstepWeights, MpcParams, QPSettings, QPSolver
 from walkctl.control.qp import SOLVED, DAQPProblem, OSQPProblem, QPStatus, _Pattern, make_problem
+from walkctl.control.types import PlanSource
 from walkctl.robot.rotations import rotate_xy
 
 
@@ -42,11 +43,9 @@ class FootstepPlan:
     footsteps: np.ndarray  # (N, 2) P[1..N] in the world [m]
     predicted_com: np.ndarray  # (N + 1, 2) c[1..N+1]
     solved: bool
-    # where the plan came from: "solved" (the QP's solution, or the closed form's optimum);
-    # "unconverged" (the solver ran out of iterations: its last iterate); "held" (the solver
-    # gave no usable answer, e.g. a spurious infeasibility verdict: the last plan, shifted at
-    # a touchdown); "desired" (no plan yet either: the footsteps at P_des)
-    source: str = "solved"
+    # where the plan came from (``PlanSource``); "held": the solver gave no usable answer (a
+    # spurious verdict of infeasibility, say), so the last plan, shifted at a touchdown
+    source: PlanSource = "solved"
 
 
 class FootstepMPC:

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Literal, Protocol
 
 import numpy as np
 
 from walkctl.robot.state import Observation
+
+#: where a footstep plan came from: the footstep QP's solution (or the closed form's optimum),
+#: the solver's last iterate after its iteration limit, the last plan held (the solver gave no
+#: usable answer), or the footsteps at P_des (no plan yet either)
+PlanSource = Literal["solved", "unconverged", "held", "desired"]
 
 
 @dataclass(frozen=True)
@@ -32,9 +37,7 @@ class ControlOutput:
     # (stance feet's acceleration rows [m/s^2 or rad/s^2], joint-range rows [rad/s^2])
     qp_slack: tuple[float, float] | None = None
     qp_backup: bool = False  # the whole-body QP's answer came from its backup solver
-    # walking ticks: where the footstep plan came from (``FootstepPlan.source``: "solved",
-    # "unconverged", "held", "desired"); None on ticks without a plan
-    mpc_plan: str | None = None
+    mpc_plan: PlanSource | None = None  # walking ticks: the footstep plan's source; else None
     # the whole-body QP's qdd (Pinocchio v order, the base's in its own frame, the upper body
     # at 0) [m/s^2, rad/s^2]: what the controller expects its torques to do this tick
     joint_accelerations: np.ndarray | None = None
