@@ -37,8 +37,9 @@ them, a column scale included; the replay is that run's own sequence; "osqp, MPC
 form" the same but the footstep QPs as ``controller.mpc.closed_form=true`` answers them: the
 closed form first and OSQP on the QPs where a reach row binds, ``ClosedFormFirst``), then with
 one setting
-changed (the whole-body QP's eps alone, or its wrenches in kN and kN m, alone and with OSQP's
-adaptive_rho_tolerance 2, or polishing / the rho adaptation on both QPs), then DAQP. The QPs
+changed (the whole-body QP's eps alone; its wrench unit alone: N and N m when the run is in kN
+and kN m, the default, else kN and kN m; kN and kN m with OSQP's adaptive_rho_tolerance 2;
+polishing / the rho adaptation on both QPs), then DAQP. The QPs
 are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is inside the
 problem). Printed per solver:
 time p50/p99 [us]; WBC joint-torque difference to the reference (max,
@@ -352,8 +353,13 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale, mpc) ->
         # the whole-body QP's tolerance alone (the footstep QP is polished: exact already)
         "osqp WBC eps 1e-6": osqp(wbc_only=True, eps_abs=1e-6, eps_rel=1e-6),
         "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
-        # the whole-body QP's wrenches in kN and kN m (its settings otherwise the run's)
-        "osqp WBC kN": osqp(wbc_only=True, scale=kn_scale),
+        # the whole-body QP's wrench unit alone (its settings otherwise the run's): N and N m
+        # when the run has a scale (kN and kN m, the default), else kN and kN m
+        **(
+            {"osqp WBC in N": osqp(wbc_only=True, scale=None)}
+            if run_scale is not None
+            else {"osqp WBC kN": osqp(wbc_only=True, scale=kn_scale)}
+        ),
         "osqp WBC kN rho tol 2": osqp(wbc_only=True, scale=kn_scale, adaptive_rho_tolerance=2.0),
         "osqp polish": osqp(polish=True),
         "osqp rho every 10": osqp(adaptive_rho_interval=10),
