@@ -37,9 +37,10 @@ them, a column scale included; the replay is that run's own sequence; "osqp, MPC
 form" the same but the footstep QPs as ``controller.mpc.closed_form=true`` answers them: the
 closed form first and OSQP on the QPs where a reach row binds, ``ClosedFormFirst``), then with
 one setting
-changed (the whole-body QP's eps alone; its wrench unit alone: N and N m when the run is in kN
-and kN m, the default, else kN and kN m; kN and kN m with OSQP's adaptive_rho_tolerance 2;
-polishing / the rho adaptation on both QPs), then DAQP. The QPs
+changed (the whole-body QP's eps alone; its wrench unit alone: kN and kN m for a run in N and
+N m, the default, or N and N m for a run with ``--set controller.wbc.wrench_unit=1000``; kN and
+kN m with OSQP's adaptive_rho_tolerance 2; polishing / the rho adaptation on both QPs), then
+DAQP. The QPs
 are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is inside the
 problem). Printed per solver:
 time p50/p99 [us]; WBC joint-torque difference to the reference (max,
@@ -353,8 +354,8 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale, mpc) ->
         # the whole-body QP's tolerance alone (the footstep QP is polished: exact already)
         "osqp WBC eps 1e-6": osqp(wbc_only=True, eps_abs=1e-6, eps_rel=1e-6),
         "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
-        # the whole-body QP's wrench unit alone (its settings otherwise the run's): N and N m
-        # when the run has a scale (kN and kN m, the default), else kN and kN m
+        # the whole-body QP's wrench unit alone (its settings otherwise the run's): kN and kN m
+        # for a run in N and N m (the default), N and N m for a run with a scale (wrench_unit)
         **(
             {"osqp WBC in N": osqp(wbc_only=True, scale=None)}
             if run_scale is not None
