@@ -345,6 +345,7 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale, mpc) ->
         mpc = mpc_qp if wbc_only else dataclasses.replace(mpc_qp, **changes)
         return (wbc_osqp(wbc, scale), lambda *d: OSQPProblem(*d, mpc))
 
+    unit_name, unit_scale = ("osqp WBC in N", None) if run_scale is not None else ("osqp WBC kN", kn_scale)
     return {
         "osqp (project)": (wbc_osqp(wbc_qp, run_scale), lambda *d: OSQPProblem(*d, mpc_qp)),
         "osqp, MPC closed form": (
@@ -356,11 +357,7 @@ def solvers(wbc_qp: QPSettings, mpc_qp: QPSettings, run_scale, kn_scale, mpc) ->
         "osqp WBC eps 1e-7": osqp(wbc_only=True, eps_abs=1e-7, eps_rel=1e-7),
         # the whole-body QP's wrench unit alone (its settings otherwise the run's): kN and kN m
         # for a run in N and N m (the default), N and N m for a run with a scale (wrench_unit)
-        **(
-            {"osqp WBC in N": osqp(wbc_only=True, scale=None)}
-            if run_scale is not None
-            else {"osqp WBC kN": osqp(wbc_only=True, scale=kn_scale)}
-        ),
+        unit_name: osqp(wbc_only=True, scale=unit_scale),
         "osqp WBC kN rho tol 2": osqp(wbc_only=True, scale=kn_scale, adaptive_rho_tolerance=2.0),
         "osqp polish": osqp(polish=True),
         "osqp rho every 10": osqp(adaptive_rho_interval=10),
