@@ -36,15 +36,12 @@ Rows: OSQP with the captured run's settings ("project": the defaults, or what ``
 them, a column scale included; the replay is that run's own sequence; "osqp, MPC closed
 form" the same but the footstep QPs as ``controller.mpc.closed_form=true`` answers them: the
 closed form first and OSQP on the QPs where a reach row binds, ``ClosedFormFirst``), then with
-one setting
-changed (the whole-body QP's eps alone; its wrench unit alone: kN and kN m for a run in N and
-N m, the default, or N and N m for a run with ``--set controller.wbc.wrench_unit=1000``; kN and
-kN m with OSQP's adaptive_rho_tolerance 2; polishing / the rho adaptation on both QPs), then
-DAQP. The QPs
-are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is inside the
-problem). Printed per solver:
-time p50/p99 [us]; WBC joint-torque difference to the reference (max,
-p99, median over ticks of the largest |delta tau| over the joints) [N m], from
+one setting changed (the whole-body QP's eps alone; its wrench unit alone: kN and kN m for a run
+in N and N m, the default, or N and N m for a run with ``--set controller.wbc.wrench_unit=1000``;
+kN and kN m with OSQP's adaptive_rho_tolerance 2; polishing / the rho adaptation on both QPs),
+then DAQP. The QPs are captured in N and N m whatever the run's ``wrench_unit`` (the scaling is
+inside the problem). Printed per solver: time p50/p99 [us]; WBC joint-torque difference to the
+reference (max, p99, median over ticks of the largest |delta tau| over the joints) [N m], from
 ``WholeBodyController.torques_from_solution`` with the tick's state (before the effort-limit
 clipping); the MPC's footstep difference (max over ticks and the N planned steps) [m];
 failures (status not SOLVED / SOLVED_INACCURATE; a failed whole-body QP has no torque
