@@ -308,7 +308,7 @@ def _ray_or_skip(jobs: int):
 
 def _outcomes(records: list[dict]) -> dict:
     """Each trial without what depends on the machine's load (wall time, when it finished)."""
-    drop = {"wall_time", "real_time_factor", "finished_at"}
+    drop = {"wall_time", "real_time_factor", "finished_at", "prefix_s"}
     return {(r["value"], r["seed"]): {k: v for k, v in r.items() if k not in drop} for r in records}
 
 

@@ -156,14 +156,21 @@ def sweep(
         str | None,
         typer.Option(help="Ray cluster: auto, ray://HOST:10001, HOST:6379 (default: a local Ray with --jobs CPUs)"),
     ] = None,
+    share_prefix: Annotated[
+        bool,
+        typer.Option(
+            help="trials that differ only in a push's force run the ticks before the push once (Linux; same results)"
+        ),
+    ] = True,
 ) -> None:
     """Bisect for the largest perturbation the controller tolerates (every seed survives)."""
+    import functools
     import time
 
     from walkctl.sweep.executors import ExecutorUnavailable, make_executor
     from walkctl.sweep.maps import build_map, direction_text, map_text
     from walkctl.sweep.report import text_table, write_reports
-    from walkctl.sweep.runner import SweepError, SweepRunner
+    from walkctl.sweep.runner import SweepError, SweepRunner, run_trial
     from walkctl.sweep.suite import is_suite_file, load_suite, single_sweep
 
     if jobs is not None and jobs < 1:
@@ -192,7 +199,14 @@ def sweep(
     directory = output or Path("runs") / f"sweep-{_slug(plan.name)}"
     printer = _SweepPrinter(quiet)
     try:
-        runner = SweepRunner(plan, directory, resume=resume, on_trial=printer.trial, executor=pool)
+        runner = SweepRunner(
+            plan,
+            directory,
+            resume=resume,
+            on_trial=printer.trial,
+            run=functools.partial(run_trial, share_prefix=share_prefix),
+            executor=pool,
+        )
     except FileExistsError as err:
         _fail(str(err))
         raise

@@ -11,6 +11,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from walkctl import WalkctlError
 from walkctl.config import Experiment
 from walkctl.control.types import ControlOutput
 from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
@@ -109,6 +110,23 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
 def heading_yaw(obs: Observation) -> float:
     """The pelvis's heading [rad]: the yaw of its x axis projected on the ground."""
     return yaw_from_quat_xyzw(obs.quaternion_base_in_world_xyzw)
+
+
+#: The fields of a push that set what it does, not when: a run's ticks before its first push
+#: do not depend on them (``push_free_tree``).
+PUSH_FORCE_FIELDS = ("force", "magnitude", "direction_deg")
+
+
+def push_free_tree(exp: Experiment) -> dict[str, Any]:
+    """The experiment as a tree with each push's force fields replaced by whether they are
+    set: two experiments with the same tree run the same ticks up to their first push, which
+    begins at the same tick in both (its start, or its step and phase, and everything the gait
+    depends on are in the tree). A sweep's shared prefix (walkctl/sweep/prefix.py) keys on it."""
+    tree = exp.model_dump(mode="json")
+    for push in tree["perturbations"]["pushes"]:
+        for name in PUSH_FORCE_FIELDS:
+            push[name] = push[name] is not None
+    return tree
 
 
 class PushSchedule:
@@ -264,6 +282,7 @@ class ClosedLoop:
         self._half_xy, self._half_time = self._start_xy.copy(), 0.0
         self._push_schedule = PushSchedule(exp.perturbations.pushes)
         self._k = 0  # ticks done
+        self._step_phase = None  # the last tick's ControlOutput.step_phase
         self._wall = 0.0  # wall-clock seconds spent in step()
         self._obs_true = world.observe()
 
@@ -291,6 +310,34 @@ class ClosedLoop:
         """The current true state (before noise and delay)."""
         return self._obs_true
 
+    @property
+    def step_phase(self):
+        """The single-support phase the last tick was in (``ControlOutput.step_phase``: None
+        before the first tick, while standing, and in double support)."""
+        return self._step_phase
+
+    @property
+    def pushes_begun(self) -> int:
+        """How many of the experiment's pushes have begun."""
+        return len(self._push_schedule.applied)
+
+    def continue_as(self, exp: Experiment) -> None:
+        """Go on as the run of ``exp``: an experiment whose ``push_free_tree`` is this one's
+        (it differs at most in its pushes' forces), before any push has begun (else
+        ``WalkctlError``, and nothing changed). The ticks run so far are then exactly those
+        ``exp``'s run would have run; from here its pushes act. A sweep's shared prefix
+        (walkctl/sweep/prefix.py) runs them once for all the values of a push's force."""
+        if push_free_tree(exp) != push_free_tree(self.exp):
+            raise WalkctlError(
+                f"continue_as: {exp.name!r} differs from the running experiment in more than its pushes' forces"
+            )
+        if self.pushes_begun:
+            raise WalkctlError(f"continue_as: {self.pushes_begun} push(es) have already begun")
+        pushes = exp.perturbations.pushes
+        self.world.replace_pushes(tuple(Push(p.start, p.duration, p.force, p.link) for p in pushes if p.fixed))
+        self.exp = exp
+        self._push_schedule = PushSchedule(pushes)
+
     def step(self, n: int, progress: Callable[[float, float], None] | None = None) -> int:
         """Run up to ``n`` ticks; stop after a tick that ends in a fall (and do nothing once
         fallen). Returns the number of ticks run. ``progress(sim_time, wall)`` every 100 ticks."""
@@ -312,6 +359,7 @@ class ClosedLoop:
         foot_contacts = world.foot_contacts if metrics is not None else None
         first = self._k
         k = first - 1
+        out = None
         wall_before = self._wall
         wall_start = clock() - wall_before
         obs_true = self._obs_true
@@ -378,6 +426,8 @@ class ClosedLoop:
         finally:
             self._wall = clock() - wall_start
             self._k = k + 1
+            if out is not None:
+                self._step_phase = out.step_phase
             self._obs_true, self._half_xy, self._half_time, self._max_ratio = obs_true, half_xy, half_time, max_ratio
         return self._k - first
 

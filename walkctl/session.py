@@ -157,6 +157,15 @@ class Session:
         out["recording"] = str(self.recording) if self.recording is not None else None
         return out
 
+    def continue_as(self, exp: Experiment) -> None:
+        """Go on as the run of ``exp``, which differs from this session's experiment at most in
+        its pushes' forces, before any push has begun (:meth:`ClosedLoop.continue_as
+        <walkctl.experiment.ClosedLoop.continue_as>`; raises ``WalkctlError`` otherwise)."""
+        if self._closed:
+            raise WalkctlError("the session is closed")
+        self.loop.continue_as(exp)
+        self.exp = exp
+
     # --- your own perturbations -----------------------------------------------------------------
 
     def push(

@@ -126,6 +126,10 @@ class World(Protocol):
         """(application point, force) of the pushes acting now."""
         ...
 
+    def replace_pushes(self, pushes: Sequence[Push]) -> None:
+        """Replace every scheduled push, before any old or new one has acted (else raise)."""
+        ...
+
     def non_foot_ground_contacts(self) -> list[str]:
         """Links other than the feet touching the ground (the fall rule)."""
         ...

@@ -37,6 +37,18 @@ def active_pushes(pushes: Sequence[Push], time: float) -> list[Push]:
     return [p for p in pushes if p.active(time)]
 
 
+def check_not_begun(pushes: Sequence[Push], step_count: int, dt: float) -> None:
+    """Raise unless none of ``pushes`` has acted on the ``step_count`` steps of ``dt`` run so far
+    (the steps ran at times 0, dt, ..., (step_count - 1) dt)."""
+    last = (step_count - 1) * dt
+    begun = [p for p in pushes if step_count > 0 and p.start - 1e-9 <= last]
+    if begun:
+        raise WalkctlError(
+            f"pushes can be replaced only before they begin: {len(begun)} began at or before "
+            f"t = {last:.3f} s (the first at {min(p.start for p in begun):.3f} s)"
+        )
+
+
 # --- sensing ----------------------------------------------------------------------------------
 
 

@@ -100,8 +100,9 @@ def _worker_init() -> None:
 
 
 class LocalExecutor:
-    """``jobs`` spawned worker processes (PyBullet and Pinocchio are not fork-safe), each
-    building its own world and model per trial."""
+    """``jobs`` spawned worker processes (fresh interpreters, not forks of the driver), each
+    building its own world and model per trial, or going on from a prefix it parked, in a
+    child it forks for the trial (prefix.py)."""
 
     def __init__(self, jobs: int = 1) -> None:
         self.slots = max(1, jobs)

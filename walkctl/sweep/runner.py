@@ -40,11 +40,17 @@ class SweepError(WalkctlError):
 # --- the trial (runs in a worker process or a Ray task) ------------------------------------
 
 
-def run_trial(tree: dict, source: str) -> dict:
-    """One closed-loop run without recording; returns its summary."""
+def run_trial(tree: dict, source: str, share_prefix: bool = True) -> dict:
+    """One closed-loop run without recording; returns its summary. With ``share_prefix``, a
+    trial with a push continues from this process's run of the ticks before the push, shared
+    by the trials that differ from it only in the pushes' forces (prefix.py: the summary is
+    the same; ``prefix_s`` says how much was shared)."""
     from walkctl.session import run_experiment  # the one place that wires a run
+    from walkctl.sweep import prefix
 
     exp = validate_tree(tree, source)
+    if share_prefix and prefix.shareable(exp):
+        return prefix.run_shared(exp)
     return run_experiment(exp, recording=None, quiet=True)
 
 
@@ -340,6 +346,7 @@ class SweepRunner:
             "qp_backup_ticks": summary.get("qp_backup_ticks", 0),
             "mpc_unconverged_ticks": summary.get("mpc_unconverged_ticks", 0),
             "mpc_held_ticks": summary.get("mpc_held_ticks", 0),
+            "prefix_s": summary.get("prefix_s", 0.0),
             "metrics": trial_metrics(summary.get("metrics")),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
