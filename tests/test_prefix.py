@@ -69,11 +69,13 @@ def test_a_walking_trial_continued_from_a_shared_prefix_is_its_run_from_the_star
 
 
 @pytest.mark.slow
-def test_a_push_at_a_fixed_start_is_forked_before_it_and_a_fall_matches(tmp_path: Path) -> None:
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_a_push_at_a_fixed_start_is_forked_before_it_and_a_fall_matches(tmp_path: Path, engine: str) -> None:
     tiny = tiny_stand_experiment(tmp_path, 1.0)
 
     def tree(force: float) -> dict:
-        return load_experiment(tiny, [f"perturbations.pushes.0.force.0={force}"]).model_dump(mode="json")
+        sets = [f"perturbations.pushes.0.force.0={force}", f"world.engine={engine}"]
+        return load_experiment(tiny, sets).model_dump(mode="json")
 
     run_trial(tree(0.0), "tiny 0 N")
     (parked,) = prefix._PARKED.values()

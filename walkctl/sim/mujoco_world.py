@@ -45,7 +45,7 @@ from walkctl.sim.base import (
     WorldSpec,
     sole_corners_in_foot,
 )
-from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors, check_not_begun
+from walkctl.sim.perturbations import Push, active_pushes, apply_model_errors, replacement_pushes
 from walkctl.sim.servo import JointDrive
 from walkctl.sim.terrain import HeightGrid, rough_heights, slope_heights
 
@@ -460,11 +460,7 @@ class MujocoWorld:
         """Replace every scheduled push by ``pushes``, before any old or new one has acted (a
         sweep's shared prefix, walkctl/sweep/prefix.py: a run continued with other push forces
         from a state no push has touched yet)."""
-        check_not_begun((*self._pushes, *pushes), self.step_count, self.dt)
-        for push in pushes:
-            if push.link not in self._body_of_link:
-                raise WalkctlError(f"push: no link {push.link!r}; links are {sorted(self.link_names)}")
-        self._pushes = tuple(pushes)
+        self._pushes = replacement_pushes(self._pushes, pushes, self.step_count, self.dt, self._body_of_link)
 
     def push_arrows(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """(application point, force) of the pushes acting now (for the recording)."""

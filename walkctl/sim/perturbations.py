@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -37,16 +37,23 @@ def active_pushes(pushes: Sequence[Push], time: float) -> list[Push]:
     return [p for p in pushes if p.active(time)]
 
 
-def check_not_begun(pushes: Sequence[Push], step_count: int, dt: float) -> None:
-    """Raise unless none of ``pushes`` has acted on the ``step_count`` steps of ``dt`` run so far
-    (the steps ran at times 0, dt, ..., (step_count - 1) dt)."""
+def replacement_pushes(
+    old: Sequence[Push], new: Sequence[Push], step_count: int, dt: float, links: Collection[str]
+) -> tuple[Push, ...]:
+    """``new`` as a world's pushes in place of ``old`` (``World.replace_pushes``). Raises unless
+    no push of either has acted on the ``step_count`` steps of ``dt`` run so far (at times 0,
+    dt, ..., (step_count - 1) dt) and every new push's link is one of the world's ``links``."""
     last = (step_count - 1) * dt
-    begun = [p for p in pushes if step_count > 0 and p.start - 1e-9 <= last]
+    begun = [p for p in (*old, *new) if step_count > 0 and p.start - 1e-9 <= last]
     if begun:
         raise WalkctlError(
             f"pushes can be replaced only before they begin: {len(begun)} began at or before "
             f"t = {last:.3f} s (the first at {min(p.start for p in begun):.3f} s)"
         )
+    for push in new:
+        if push.link not in links:
+            raise WalkctlError(f"push: no link {push.link!r}; links are {sorted(links)}")
+    return tuple(new)
 
 
 # --- sensing ----------------------------------------------------------------------------------
