@@ -123,3 +123,20 @@ def test_a_sweep_shares_prefixes_unless_told_not_to_and_its_trials_are_the_same(
         {k: v for k, v in t.items() if k not in drop} for t in alone
     ]
     assert json.loads((tmp_path / "--share-prefix" / "limits.json").read_text())["rows"][0]["limit"] is not None
+
+
+def test_only_rows_that_sweep_push_forces_share_a_prefix(tmp_path: Path) -> None:
+    from walkctl.sweep.runner import SweepRunner
+    from walkctl.sweep.suite import load_suite
+
+    sweep = load_suite(ROOT / "experiments" / "tolerance.yaml")
+    rows = {row.name: row for row in sweep.rows}
+    sharing = {name for name, row in rows.items() if row.sweeps_push_forces}
+    assert sharing == {name for name in rows if "push" in name}  # 13 rows: static, Fig. 4, walking
+    assert len(sharing) == 13
+    runner = SweepRunner(sweep, tmp_path)
+    assert runner._trial_fn(rows["walking push 0.5 s right [N]"]).keywords == {"share_prefix": True}
+    assert runner._trial_fn(rows["static push back [N]"]).keywords == {"share_prefix": True}  # (-1 x force.0)
+    assert runner._trial_fn(rows["position noise [deg]"]).keywords == {"share_prefix": False}
+    alone = SweepRunner(sweep, tmp_path / "alone", share_prefix=False)
+    assert alone._trial_fn(rows["walking push 0.5 s right [N]"]).keywords == {"share_prefix": False}

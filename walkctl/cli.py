@@ -164,13 +164,12 @@ def sweep(
     ] = True,
 ) -> None:
     """Bisect for the largest perturbation the controller tolerates (every seed survives)."""
-    import functools
     import time
 
     from walkctl.sweep.executors import ExecutorUnavailable, make_executor
     from walkctl.sweep.maps import build_map, direction_text, map_text
     from walkctl.sweep.report import text_table, write_reports
-    from walkctl.sweep.runner import SweepError, SweepRunner, run_trial
+    from walkctl.sweep.runner import SweepError, SweepRunner
     from walkctl.sweep.suite import is_suite_file, load_suite, single_sweep
 
     if jobs is not None and jobs < 1:
@@ -204,8 +203,8 @@ def sweep(
             directory,
             resume=resume,
             on_trial=printer.trial,
-            run=functools.partial(run_trial, share_prefix=share_prefix),
             executor=pool,
+            share_prefix=share_prefix,
         )
     except FileExistsError as err:
         _fail(str(err))

@@ -15,6 +15,7 @@ monotone in the value, the limit (docs/sweep.md says why).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -243,14 +244,20 @@ class SweepRunner:
         on_trial: TrialCallback | None = None,
         run: Callable[[dict, str], dict] = run_trial,
         executor: Executor | None = None,
+        share_prefix: bool = True,
     ) -> None:
         """``executor`` defaults to ``jobs`` local worker processes; with one given, ``jobs``
-        is unused (the executor's ``slots`` say how many trials run at once)."""
+        is unused (the executor's ``slots`` say how many trials run at once). ``share_prefix``:
+        the trials of a row that sweeps only pushes' forces (``Row.sweeps_push_forces``) share
+        the ticks before the push (``run_trial``'s ``share_prefix``; prefix.py); the other
+        rows' trials, and every trial with ``share_prefix=False``, run from the start. A
+        ``run`` of the caller's own is called as given."""
         self.sweep, self.jobs = sweep, max(1, jobs)
         self.executor = executor if executor is not None else LocalExecutor(self.jobs)
         self.log = TrialLog(directory / TRIALS_FILE)
         self.on_trial = on_trial or (lambda record, cached: None)
         self._run = run
+        self._share_prefix = share_prefix
         self.rows = [RowSearch(row) for row in sweep.rows]
         self.ignored = 0  # records in the file from a different definition of a row
         existing = self.log.load()
@@ -371,7 +378,7 @@ class SweepRunner:
                     tree = rs.row.tree_at(value, seed)
                     source = f"{rs.row.source} [row {rs.row.name!r}, value {value:g}, seed {seed}]"
                     ticket += 1
-                    executor.submit(ticket, self._run, tree, source)
+                    executor.submit(ticket, self._trial_fn(rs.row), tree, source)
                     running[ticket] = (rs, value, seed, time.monotonic())
                     rs.running.add((value, seed))
                 if not running:
@@ -388,6 +395,11 @@ class SweepRunner:
             raise
         executor.close()
         return [_result(rs) for rs in self.rows]
+
+    def _trial_fn(self, row: Row) -> Callable[[dict, str], dict]:
+        if self._run is not run_trial:
+            return self._run
+        return functools.partial(run_trial, share_prefix=self._share_prefix and row.sweeps_push_forces)
 
     def _salvage(self, landing: list[tuple[int, Finished]], running: dict) -> None:
         """Write the trials that finished but were not yet written when the sweep was stopped:

@@ -16,6 +16,7 @@ import copy
 import hashlib
 import itertools
 import json
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -132,6 +133,10 @@ class SuiteConfig(_Strict):
         return self
 
 
+#: A path to a push's force field (``experiment.PUSH_FORCE_FIELDS``), as a row's param names it.
+_PUSH_FORCE_PATH = re.compile(r"perturbations\.pushes\.\d+\.(force(\.[0-2])?|magnitude|direction_deg)")
+
+
 @dataclass(frozen=True)
 class Row:
     """One resolved search: the base tree (row's ``set`` applied), the parameter's paths and
@@ -153,6 +158,13 @@ class Row:
     @property
     def param_label(self) -> str:
         return ", ".join(p if c == 1 else f"{c:g} x {p}" for p, c in self.param.items())
+
+    @property
+    def sweeps_push_forces(self) -> bool:
+        """Whether the swept paths are all pushes' force fields (``force``, ``magnitude``,
+        ``direction_deg``): the row's values then run the same ticks up to the first push, and
+        its trials can share them (prefix.py)."""
+        return all(_PUSH_FORCE_PATH.fullmatch(path) for path in self.param)
 
     @property
     def fingerprint(self) -> str:
