@@ -22,6 +22,8 @@ The fork point is a tick boundary before any push can have begun:
   - the earliest of these over the experiment's pushes; the run's end if it comes first (a
     prefix that falls is kept too: every value then falls at the same tick).
 
+The sweep runner uses it only for the rows that sweep pushes' forces
+(``Row.sweeps_push_forces``), so no worker parks a prefix that no other trial can use.
 Linux only (``os.fork``, and ``prctl`` to end a child whose worker died); elsewhere, and with
 ``walkctl sweep --no-share-prefix``, every trial runs from the start.
 """
