@@ -318,6 +318,23 @@ class PushConfig(_Frozen):
         return self.start is not None and self.force is not None
 
 
+#: The fields of a push that set what it does, not when: a run's ticks before its first push
+#: do not depend on them (``push_free_tree``).
+PUSH_FORCE_FIELDS = ("force", "magnitude", "direction_deg")
+
+
+def push_free_tree(exp: Experiment) -> dict[str, Any]:
+    """The experiment as a tree with each push's force fields replaced by whether they are
+    set: two experiments with the same tree run the same ticks up to their first push, which
+    begins at the same tick in both (its start, or its step and phase, and everything the gait
+    depends on are in the tree). A sweep's shared prefix (walkctl/sweep/prefix.py) keys on it."""
+    tree = exp.model_dump(mode="json")
+    for push in tree["perturbations"]["pushes"]:
+        for name in PUSH_FORCE_FIELDS:
+            push[name] = push[name] is not None
+    return tree
+
+
 class NoiseConfig(_Frozen):
     position_deg: float = Field(default=0.0, ge=0.0, le=45.0)
     velocity_deg_s: float = Field(default=0.0, ge=0.0, le=1000.0)

@@ -12,7 +12,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from walkctl import WalkctlError
-from walkctl.config import Experiment
+from walkctl.config import Experiment, push_free_tree
 from walkctl.control.types import ControlOutput
 from walkctl.robot.model import LEG_JOINT_NAMES, RobotModel
 from walkctl.robot.rotations import yaw_from_quat_xyzw
@@ -110,23 +110,6 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
 def heading_yaw(obs: Observation) -> float:
     """The pelvis's heading [rad]: the yaw of its x axis projected on the ground."""
     return yaw_from_quat_xyzw(obs.quaternion_base_in_world_xyzw)
-
-
-#: The fields of a push that set what it does, not when: a run's ticks before its first push
-#: do not depend on them (``push_free_tree``).
-PUSH_FORCE_FIELDS = ("force", "magnitude", "direction_deg")
-
-
-def push_free_tree(exp: Experiment) -> dict[str, Any]:
-    """The experiment as a tree with each push's force fields replaced by whether they are
-    set: two experiments with the same tree run the same ticks up to their first push, which
-    begins at the same tick in both (its start, or its step and phase, and everything the gait
-    depends on are in the tree). A sweep's shared prefix (walkctl/sweep/prefix.py) keys on it."""
-    tree = exp.model_dump(mode="json")
-    for push in tree["perturbations"]["pushes"]:
-        for name in PUSH_FORCE_FIELDS:
-            push[name] = push[name] is not None
-    return tree
 
 
 class PushSchedule:

@@ -39,7 +39,7 @@ import sys
 from collections import OrderedDict
 from typing import Any
 
-from walkctl.config import Experiment
+from walkctl.config import Experiment, push_free_tree
 
 #: Parked sessions a worker keeps (each ~40 MB); the least recently used is closed beyond it.
 MAX_PARKED = 16
@@ -65,8 +65,6 @@ def run_shared(exp: Experiment) -> dict[str, Any]:
     """The summary of ``exp``'s run (as ``run_experiment(exp)``, no recording), continued from
     this process's parked prefix of ``exp``'s push-free tree (built first if there is none),
     with ``prefix_s``: the simulated seconds taken from a prefix built before."""
-    from walkctl.experiment import push_free_tree
-
     key = json.dumps(push_free_tree(exp), sort_keys=True)
     session = _PARKED.get(key)
     reused = session is not None

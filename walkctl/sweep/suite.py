@@ -25,7 +25,15 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from walkctl.config import ConfigError, Experiment, parse_override, read_tree, set_path, validate_tree
+from walkctl.config import (
+    PUSH_FORCE_FIELDS,
+    ConfigError,
+    Experiment,
+    parse_override,
+    read_tree,
+    set_path,
+    validate_tree,
+)
 from walkctl.resources import resolve_experiment
 
 
@@ -133,8 +141,9 @@ class SuiteConfig(_Strict):
         return self
 
 
-#: A path to a push's force field (``experiment.PUSH_FORCE_FIELDS``), as a row's param names it.
-_PUSH_FORCE_PATH = re.compile(r"perturbations\.pushes\.\d+\.(force(\.[0-2])?|magnitude|direction_deg)")
+#: A path to a push's force field (``config.PUSH_FORCE_FIELDS``, a force by component too), as a
+#: row's param names it.
+_PUSH_FORCE_PATH = re.compile(rf"perturbations\.pushes\.\d+\.({'|'.join(PUSH_FORCE_FIELDS)})(\.[0-2])?")
 
 
 @dataclass(frozen=True)
@@ -161,9 +170,9 @@ class Row:
 
     @property
     def sweeps_push_forces(self) -> bool:
-        """Whether the swept paths are all pushes' force fields (``force``, ``magnitude``,
-        ``direction_deg``): the row's values then run the same ticks up to the first push, and
-        its trials can share them (prefix.py)."""
+        """Whether the swept paths are all pushes' force fields (``PUSH_FORCE_FIELDS``): the
+        row's values then run the same ticks up to the first push, and its trials can share them
+        (prefix.py)."""
         return all(_PUSH_FORCE_PATH.fullmatch(path) for path in self.param)
 
     @property
