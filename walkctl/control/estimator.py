@@ -31,6 +31,7 @@ left is the gap between the commanded and the real accelerations over that time.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import replace
 
@@ -111,13 +112,16 @@ class StateFilter:
             quat = quat_mul_xyzw(quat_from_rotation_vector(self.omega * self.dt), self.quat)
             error = quat_mul_xyzw(obs.quaternion_base_in_world_xyzw, quat_conjugate_xyzw(quat))
             quat = quat_mul_xyzw(quat_from_rotation_vector(a * rotation_vector_from_quat(error)), quat)
-            self.quat = quat / np.linalg.norm(quat)
-        return replace(
-            obs,
-            joint_positions=self.q.copy(),
-            joint_velocities=self.v.copy(),
-            quaternion_base_in_world_xyzw=self.quat.copy(),
-            angular_velocity_base_in_world=self.omega.copy(),
+            self.quat = quat / math.sqrt(quat.dot(quat))  # np.linalg.norm's own sum, without its checks
+        # ``dataclasses.replace`` of the four fields, without its per-call introspection
+        return Observation(
+            obs.time,
+            self.q.copy(),
+            self.v.copy(),
+            obs.position_base_in_world,
+            self.quat.copy(),
+            obs.linear_velocity_base_in_world,
+            self.omega.copy(),
         )
 
 

@@ -77,6 +77,8 @@ class _Step:
 class WalkController:
     def __init__(self, model: RobotModel, wbc: WholeBodyController, params: ControllerParams, timestep: float) -> None:
         self.model, self.wbc, self.params, self.dt = model, wbc, params, timestep
+        # the constant command's ramp: the speed it divides by (params are frozen)
+        self._ramp_speed = max(float(np.max(np.abs(params.v_ref))), 1e-6)
         self.gains = params.gains.walk
         timing = params.gains.gait
         self.gait = Gait(params.step_period, timing.settle, timing.shift, timing.first_stance)
@@ -264,7 +266,7 @@ class WalkController:
         if self.schedule is None:  # the paper's constant command, ramped from rest
             ramp = min(
                 1.0,
-                g.v_ref_rate * (now - self.gait.walk_start) / max(float(np.max(np.abs(self.params.v_ref))), 1e-6),
+                g.v_ref_rate * (now - self.gait.walk_start) / self._ramp_speed,
             )
             self._v_command = self.speed.command * ramp
         else:  # the schedule ramps its own changes; the regulator offsets what it gives
@@ -287,7 +289,10 @@ class WalkController:
         )
         step.arc.target_in_world[:2] = plan.footsteps[0]
         step.arc.target_in_world[2] = heights[0] - g.landing_depth
-        return np.column_stack([plan.footsteps, heights]), mpc_ms
+        planned = np.empty((len(heights), 3))  # [footsteps | heights], as np.column_stack
+        planned[:, :2] = plan.footsteps
+        planned[:, 2] = heights
+        return planned, mpc_ms
 
     def _mpc_plan(self, state: RobotState, step: _Step, remaining: float, frozen):
         """The footstep plan for this state with ``remaining`` [s] left in the step: (plan, the

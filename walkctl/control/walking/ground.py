@@ -9,6 +9,7 @@ the same foot's next swing lands relative to (docs/controller.md, "Uneven ground
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,7 +69,7 @@ class GroundEstimator:
             horizontal = normal[:2] / np.linalg.norm(normal[:2])
             normal = np.array([*(np.sin(g.max_ground_tilt) * horizontal), np.cos(g.max_ground_tilt)])
         estimate = self.normal + min(1.0, self.dt / g.ground_tau) * (normal - self.normal)
-        self.normal = estimate / np.linalg.norm(estimate)
+        self.normal = estimate / math.sqrt(estimate.dot(estimate))  # np.linalg.norm's own sum
         return normal
 
     def stance_plane(self, state: RobotState, stance: str) -> tuple[np.ndarray, np.ndarray]:

@@ -6,6 +6,8 @@ Expressed as the 6D acceleration of the sole (in the sole frame) the whole-body 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -18,7 +20,7 @@ from walkctl.robot.model import RobotState
 def landing_rotation(heading: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """Sole to world at touchdown: flat on the plane of ``normal``, along ``heading``'s x."""
     x = heading[:, 0] - normal * float(heading[:, 0] @ normal)
-    x /= np.linalg.norm(x)
+    x /= math.sqrt(x.dot(x))  # np.linalg.norm's own sum, without its checks
     rotation = np.empty((3, 3))
     rotation[:, 0], rotation[:, 2] = x, normal
     # normal x x written out: np.cross costs ~20x more on 3-vectors (same products and

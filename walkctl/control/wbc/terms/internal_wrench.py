@@ -33,12 +33,15 @@ from walkctl.control.wbc.terms.force_distribution import force_distribution_weig
 from walkctl.robot.model import SIDES, RobotState
 
 
-def wrench_to_com_map(rotation_sole_to_world: np.ndarray, sole_from_com_in_world: np.ndarray) -> np.ndarray:
+def wrench_to_com_map(
+    rotation_sole_to_world: np.ndarray, sole_from_com_in_world: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
     """X (6, 6): a sole-frame wrench [f, tau] at the sole centre -> the world-frame wrench
-    [f, tau] about the CoM: f_w = R f, tau_w = R tau + r x (R f), r = sole - CoM."""
-    r = sole_from_com_in_world
-    cross = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-    X = np.zeros((6, 6))
+    [f, tau] about the CoM: f_w = R f, tau_w = R tau + r x (R f), r = sole - CoM. Written into
+    ``out`` (6, 6; its upper-right block must be zero) if given."""
+    rx, ry, rz = sole_from_com_in_world.tolist()
+    cross = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])
+    X = np.zeros((6, 6)) if out is None else out
     X[:3, :3] = rotation_sole_to_world
     X[3:, 3:] = rotation_sole_to_world
     X[3:, :3] = cross @ rotation_sole_to_world
@@ -51,7 +54,7 @@ def internal_wrench_hessian(grasp: np.ndarray, diagonal: np.ndarray) -> np.ndarr
     g_scaled = grasp / diagonal  # G D^-1
     inner = g_scaled @ grasp.T  # G D^-1 G^T, 6 x 6, positive definite for two separate feet
     Q = -grasp.T @ np.linalg.solve(inner, grasp)
-    Q[np.diag_indices_from(Q)] += diagonal
+    Q.reshape(-1)[:: len(Q) + 1] += diagonal  # a view of the diagonal
     return 0.5 * (Q + Q.T)  # symmetric to rounding
 
 
@@ -65,6 +68,7 @@ class InternalWrench:
         self.columns = slice(start, stop)
         self.weight = weight  # [1/N^2]
         self.regularization, self.distribution, self.min_distance = regularization, distribution, min_distance
+        self._grasp = np.zeros((6, 6 * len(SIDES)))  # G, rewritten in place each double-support tick
 
     def write(self, state: RobotState, request: WbcRequest, relaxed: bool, sink: ObjectiveSink) -> None:
         if self.weight == 0.0 or not all(request.in_contact[side] for side in SIDES):
@@ -76,6 +80,8 @@ class InternalWrench:
         per_foot = np.array([self.regularization + self.distribution * share[s] for s in SIDES])
         diagonal = np.repeat(per_foot, 6)  # D, as WrenchRegularization weighs each foot
         com = state.position_com_in_world
-        grasp = np.hstack([wrench_to_com_map(soles[s].rotation, soles[s].translation - com) for s in SIDES])
+        grasp = self._grasp
+        for i, s in enumerate(SIDES):
+            wrench_to_com_map(soles[s].rotation, soles[s].translation - com, grasp[:, 6 * i : 6 * i + 6])
         Q = internal_wrench_hessian(grasp, diagonal) * (self.weight / per_foot.mean())
         sink.quadratic(self.columns, Q)
