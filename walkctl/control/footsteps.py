@@ -78,6 +78,7 @@ class FootstepMPC:
         self._p = np.arange(N)  # indices of p_i in one axis block
         self._c = N + np.arange(N + 1)  # c_1..c_{N+1}
         self._cd = 2 * N + 1 + np.arange(N + 1)
+        self._cd_next = slice(2 * N + 2, 3 * N + 2)  # cd_2..cd_{N+1}: self._cd[1:] as a slice (a view)
         # cost (one axis): w_v sum ((c_{i+1} - c_i)/T - v)^2 + w_p sum (p_i - pdes_i)^2 + w_e (cd_{N+1} - v)^2
         V = np.zeros((N, n))
         for i in range(N):
@@ -201,7 +202,7 @@ class FootstepMPC:
             boundary = np.empty((2, N))
             boundary[:] = self._boundary_per_velocity * np.asarray(v_ref)[:2, None]
             boundary[1] += self._boundary_lateral[k]
-            q_axes[:, self._cd[1:]] += self._boundary_gain * boundary
+            q_axes[:, self._cd_next] += self._boundary_gain * boundary
         lower.reshape(2, m)[:, :2] = s1.T
         upper.reshape(2, m)[:, :2] = s1.T
         lim = self.limits
@@ -439,7 +440,7 @@ class TurningFootstepMPC(FootstepMPC):
             local[:] = self._boundary_per_velocity * v
             local[:, 1] += self._boundary_lateral[k]
             boundary = rotate_xy(theta[1:], local)  # at the touchdown after the step on P[i]
-            q_axes[:, self._cd[1:]] += self._boundary_gain * boundary.T
+            q_axes[:, self._cd_next] += self._boundary_gain * boundary.T
         lower.reshape(2, m)[:, :2] = s1.T
         upper.reshape(2, m)[:, :2] = s1.T
         # reach rows in the previous foot's frame: yaw of P[i-1] (P[0]: the measured stance)
