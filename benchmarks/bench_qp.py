@@ -2,6 +2,7 @@
 variants) and DAQP, each against an exact reference.
 
     python benchmarks/bench_qp.py [--seconds 6.5] [--push-start 4.0] [--push 40] [--set PATH=VALUE ...]
+    python benchmarks/bench_qp.py --kn-tail   # the whole-body QP in kN: where its time tail lies
 
 1. Capture: one closed-loop run (experiments/push.yaml, 0.4 m/s, its pushes replaced by one
    lateral push at ``--push-start`` on the pelvis, ``--seconds`` long), with the default
@@ -49,6 +50,12 @@ difference, a footstep QP stopped at OSQP's iteration limit is compared, as the 
 splits the WBC's max difference by support (double: standing, the weight shift and the switch
 between steps; single) and flags a solver whose two maxima differ more than tenfold (the larger
 above 1e-3 N m).
+``--kn-tail`` replaces both tables by a study of the whole-body QP alone, in N and N m (the run's
+settings) and in kN and kN m with OSQP settings changed one at a time (the rho adaptation's
+tolerance, interval and initial rho; polishing, also with looser eps): per row the time p50 /
+p90 / p99 / max [us], the ADMM iterations p50 / p90 / p99 / max, the torque difference to the
+reference (max; by support), and where the slowest 1 % of the kN QPs lie (support, ticks since
+the last change of support).
 Figures, never asserted; on a loaded machine the times are only indicative.
 """
 
@@ -380,6 +387,72 @@ def _failures(results) -> int:
     return sum(r.status not in SOLVED for r in results)
 
 
+def kn_tail(run: dict, ref_wbc: list, tau_ref: list) -> None:
+    """``--kn-tail``: the whole-body QP in N (the run's settings) and in kN with OSQP settings
+    changed one at a time; times, iterations, torque differences, and where kN's tail lies."""
+    wbc_rec, ticks, wbc = run["wbc"], run["ticks"], run["controller"].wbc
+    double = np.array([d for _, d in ticks])
+    since = np.zeros(len(double), int)  # ticks since the support last changed
+    for i in range(1, len(double)):
+        since[i] = 0 if double[i] != double[i - 1] else since[i - 1] + 1
+    kn = np.ones(wbc.layout.n)
+    for side in SIDES:
+        kn[wbc.layout.wrench(side)] = 1e3
+    base = wbc.params.qp
+    variants = {
+        "N (the run's)": (None, {}),
+        "kN": (kn, {}),
+        "kN rho tol 2": (kn, {"adaptive_rho_tolerance": 2.0}),
+        "kN rho auto": (kn, {"adaptive_rho_interval": 0}),
+        "kN rho every 10": (kn, {"adaptive_rho_interval": 10}),
+        "kN rho every 50": (kn, {"adaptive_rho_interval": 50}),
+        "kN rho 1": (kn, {"rho": 1.0}),
+        "kN rho 0.01": (kn, {"rho": 0.01}),
+        "kN polish": (kn, {"polish": True}),
+        "kN polish eps 1e-4": (kn, {"polish": True, "eps_abs": 1e-4, "eps_rel": 1e-4}),
+        "kN eps 1e-4": (kn, {"eps_abs": 1e-4, "eps_rel": 1e-4}),
+    }
+    print("\nwhole-body QP only; times [us] incl. updates; it: ADMM iterations; dtau [N m] to the reference")
+    print(
+        f"{'row':20s} {'p50':>5s} {'p90':>5s} {'p99':>5s} {'max':>6s}  {'it p50':>6s} {'p90':>5s} {'p99':>5s}"
+        f" {'max':>5s}  {'dtau max':>9s} {'double':>9s} {'single':>9s}  fail"
+    )
+    kn_times = kn_iters = n_iters = None
+    for name, (scale, changes) in variants.items():
+        settings = dataclasses.replace(base, **changes)
+        if scale is None:
+            make = lambda *d, st=settings: OSQPProblem(*d, st)  # noqa: E731
+        else:
+            make = lambda *d, st=settings, sc=scale: ScaledProblem(lambda *e: OSQPProblem(*e, st), *d, sc)  # noqa: E731
+        times, results = replay(wbc_rec, make)
+        iters = np.array([r.iterations for r in results[1:]])
+        tau = _torques(wbc, ticks, [r.x if r.status in SOLVED else None for r in results])
+        dtau = np.array(
+            [np.nan if a is None or b is None else np.abs(a - b).max() for a, b in zip(tau, tau_ref, strict=True)]
+        )
+        ds, ss = np.nanmax(np.where(double, dtau, np.nan)), np.nanmax(np.where(~double, dtau, np.nan))
+        t50, t90, t99 = np.percentile(times, [50, 90, 99])
+        i50, i90, i99 = np.percentile(iters, [50, 90, 99])
+        print(
+            f"{name:20s} {t50:5.0f} {t90:5.0f} {t99:5.0f} {times.max():6.0f}  {i50:6.0f} {i90:5.0f} {i99:5.0f}"
+            f" {iters.max():5d}  {np.nanmax(dtau):9.2e} {ds:9.2e} {ss:9.2e}  {_failures(results)}"
+        )
+        if name == "kN":
+            kn_times, kn_iters = times, iters
+        elif scale is None:
+            n_iters = iters
+    slow = np.argsort(kn_times)[-max(1, len(kn_times) // 100) :]  # the slowest 1 % (times start at QP 1)
+    at = slow + 1  # their ticks
+    bins = [0, 5, 20, 50, 100, 200, 10**6]
+    counts = np.histogram(since[at], bins=bins)[0]
+    where = ", ".join(f"{lo}-{hi - 1}: {c}" for lo, hi, c in zip(bins[:-1], bins[1:], counts, strict=True) if c)
+    print(
+        f"\nkN's slowest 1 % ({len(slow)} QPs): {int(double[at].sum())} in double support; ticks since the support"
+        f" changed {where}; their iterations median {np.median(kn_iters[slow]):.0f} in kN against"
+        f" {np.median(n_iters[slow]):.0f} in N"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=6.5)
@@ -391,6 +464,11 @@ def main() -> None:
         default=[],
         metavar="PATH=VALUE",
         help="on the captured run, e.g. controller.wbc.weights.internal_wrench=1e-4 (the QPs then have that term)",
+    )
+    parser.add_argument(
+        "--kn-tail",
+        action="store_true",
+        help="instead of the tables: the whole-body QP in kN with OSQP settings varied, and where its tail lies",
     )
     args = parser.parse_args()
 
@@ -412,6 +490,9 @@ def main() -> None:
         f" {sum(x is None for x in ref_wbc)} WBC and {sum(x is None for x in ref_mpc)} MPC QPs; not refined (Clarabel's"
         f" own answer kept): {raw_wbc} WBC, {raw_mpc} MPC"
     )
+    if args.kn_tail:
+        kn_tail(run, ref_wbc, tau_ref)
+        return
     mpc = run["controller"].mpc  # the run's MPC: its shift of a plan (the warm start) and footstep indices
     steps_index = mpc._steps_index
 
