@@ -206,7 +206,7 @@ class Summary:
 def detect_fall(world: World, obs: Observation) -> str | None:
     """The spec's fall: pelvis below 0.55 m above the ground under it, torso tilt > 45 deg, or
     any body but the feet touching the ground."""
-    x, y, z = obs.position_base_in_world
+    x, y, z = obs.position_base_in_world.tolist()  # Python floats: unpacking an array makes NumPy scalars
     height = z - world.ground_height(x, y)
     if height < FALL_PELVIS_HEIGHT:
         return f"pelvis {height:.2f} m above the ground (< {FALL_PELVIS_HEIGHT} m)"

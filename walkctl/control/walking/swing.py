@@ -90,4 +90,7 @@ class SwingFootControl:
         s = min(time_in_step / (arc.duration * arc.planar_share), 1.0)
         target = start @ pin.exp3(minimum_jerk(s) * pin.log3(start.T @ end))
         angular = orientation_pd(self.gains.swing_orientation, rotation, omega_world, target)
-        return np.concatenate([rotation.T @ linear, rotation.T @ angular])
+        out = np.empty(6)  # [linear, angular] in the sole frame, as np.concatenate of the two
+        out[:3] = rotation.T @ linear
+        out[3:] = rotation.T @ angular
+        return out
