@@ -194,3 +194,11 @@ def test_cli_validate_checks_a_sweep_file_as_sweep_would() -> None:
     assert bad.returncode == 2
     assert "rows.0 (position noise [deg])" in bad.stderr and "enabld: unknown field" in bad.stderr
     assert "Traceback" not in bad.stderr + bad.stdout
+
+
+def test_cli_validate_shows_each_seed_s_state() -> None:
+    result = walkctl("validate", "experiments/walking_push_states.yaml")
+    assert result.returncode == 0, result.stderr
+    right = next(line for line in result.stdout.splitlines() if "0.5 s right" in line)
+    steps = " / ".join(f"perturbations.pushes.0.at_step={k}" for k in (10, 12, 14))
+    assert f"3 seed(s) (per seed: {steps}), 14 s runs" in right

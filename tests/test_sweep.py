@@ -3,6 +3,7 @@ command line on a tiny real experiment (Ctrl-C, --resume, a bad suite row)."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import signal
@@ -15,6 +16,7 @@ import pytest
 import yaml
 from conftest import synthetic_summary, tiny_stand_experiment
 
+from walkctl.config import ConfigError
 from walkctl.sweep.bisect import Bisection
 from walkctl.sweep.runner import TRIALS_FILE, SweepRunner, TrialLog
 from walkctl.sweep.suite import load_suite, single_sweep
@@ -394,3 +396,66 @@ def test_a_trial_keeps_the_run_s_scalar_margins() -> None:
     assert list(kept) == list(TRIAL_METRICS) and kept["cp_margin_min_m"] == 0.0
     assert "torque_rms_nm" not in kept
     assert trial_metrics(None) is None
+
+
+# --- per_seed: each seed its own state ------------------------------------------------------
+
+
+def _per_seed_suite(tmp_path: Path, row: dict, seeds: int = 3) -> Path:
+    suite = tmp_path / "states.yaml"
+    base = {"name": "states", "experiment": str(EXPERIMENTS / "stepping.yaml"), "seeds": seeds}
+    suite.write_text(yaml.safe_dump({**base, "rows": [row]}))
+    return suite
+
+
+def _foot_mass_row(**extra) -> dict:
+    row = {"name": "pelvis, three feet", "param": "robot.added_mass.pelvis", "low": 0, "high": 20, "tolerance": 0.25}
+    return {**row, "per_seed": [{"robot.added_mass.l_foot": kg} for kg in (0.0, 1.0, 2.0)], **extra}
+
+
+def test_per_seed_gives_each_seed_its_own_settings(tmp_path: Path) -> None:
+    (row,) = load_suite(_per_seed_suite(tmp_path, _foot_mass_row(), seeds=1)).rows
+    assert row.seeds == (0, 1, 2)  # one seed per entry, whatever the file's seeds
+    for seed, kg in zip(row.seeds, (0.0, 1.0, 2.0), strict=True):
+        exp = row.experiment_at(4.0, seed)
+        assert exp.robot.added_mass == {"pelvis": 4.0, "l_foot": kg} and exp.seed == seed
+    assert row.seed_matters(4.0)  # noise-free, yet every seed is its own run
+    # a row without per_seed keeps the fingerprint its trials files were written with
+    (plain,) = load_suite(_per_seed_suite(tmp_path, {**_foot_mass_row(), "per_seed": None})).rows
+    old = json.dumps([plain.base_tree, plain.param, plain.low, plain.high, plain.tolerance], sort_keys=True)
+    assert plain.fingerprint == hashlib.sha1(old.encode()).hexdigest()[:12]
+    assert plain.fingerprint != row.fingerprint and not plain.seed_matters(4.0)
+
+
+@pytest.mark.parametrize(
+    ("row", "seeds", "message"),
+    [
+        (_foot_mass_row(seeds=2), None, "per_seed has 3 entries but seeds is 2"),
+        (_foot_mass_row(per_seed=[{"robot.added_mass.pelvis": 1.0}]), None, "overlaps the swept param"),
+        (_foot_mass_row(per_seed=[{"robot.added_mass.l_fot": 1.0}]), None, "l_fot"),
+        (_foot_mass_row(per_seed=[{"duration": 5.0}, {"duration": 6.0}]), None, "may not change the duration"),
+        (_foot_mass_row(), 2, "--seeds 2"),
+    ],
+)
+def test_a_bad_per_seed_fails_on_load(tmp_path: Path, row: dict, seeds: int | None, message: str) -> None:
+    with pytest.raises(ConfigError, match=message.replace("-", r"\-")):
+        load_suite(_per_seed_suite(tmp_path, row), seeds=seeds)
+
+
+def _foot_mass_trial(tree: dict, source: str) -> dict:
+    masses = tree["robot"]["added_mass"]
+    time.sleep(0.01)
+    return synthetic_summary(masses["pelvis"] > LIMIT_KG - masses["l_foot"], 3.0)
+
+
+def test_per_seed_runs_every_seed_and_passes_a_value_only_in_every_state(tmp_path: Path) -> None:
+    """A noise-free row with per_seed: no seed stands for another; the limit is that of the
+    weakest state (the synthetic robot falls above 7.3 kg less 1 kg per kg on the left foot)."""
+
+    sweep = load_suite(_per_seed_suite(tmp_path, _foot_mass_row()))
+    (result,) = SweepRunner(sweep, tmp_path / "out", jobs=2, run=_foot_mass_trial).run()
+    assert LIMIT_KG - 2.0 - 0.25 <= result.limit <= LIMIT_KG - 2.0
+    records = TrialLog(tmp_path / "out" / TRIALS_FILE).load()
+    assert not any("same_run_as_seed" in r for r in records)
+    assert {r["seed"]: r["per_seed"]["robot.added_mass.l_foot"] for r in records} == {0: 0.0, 1: 1.0, 2: 2.0}
+    assert {r["seed"] for r in records if r["value"] == result.limit} == {0, 1, 2}

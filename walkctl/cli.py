@@ -49,7 +49,7 @@ def validate(
 ) -> None:
     """Parse and check an experiment file and print the resolved experiment; or check a sweep
     file as `sweep` would (every row's experiment at its low and high) and print its rows."""
-    from walkctl.sweep.suite import is_suite_file, load_suite
+    from walkctl.sweep.suite import format_value, is_suite_file, load_suite
 
     target = resources.resolve_experiment(experiment) or experiment
     if target.is_file() and is_suite_file(target):
@@ -62,9 +62,13 @@ def validate(
         typer.echo(f"sweep {plan.name}: {len(plan.rows)} row(s){maps}")
         for row in plan.rows:
             paper = "" if row.paper is None else f", paper {row.paper:g}"
+            states = ""
+            if row.per_seed:  # each seed's own settings, in seed order
+                settings = (", ".join(f"{p}={format_value(v)}" for p, v in entry.items()) for entry in row.per_seed)
+                states = f" (per seed: {' / '.join(settings)})"
             typer.echo(
                 f"  {row.name}: {row.param_label} over [{row.low:g}, {row.high:g}] to {row.tolerance:g}, "
-                f"{len(row.seeds)} seed(s), {row.duration:g} s runs{paper}"
+                f"{len(row.seeds)} seed(s){states}, {row.duration:g} s runs{paper}"
             )
         return
     exp = _load(experiment, set_)

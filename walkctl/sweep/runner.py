@@ -131,7 +131,7 @@ class RowSearch:
     search: Bisection = field(init=False)
     # values being tried: value -> seed -> survived (a seed absent = not finished)
     open: dict[float, dict[int, bool]] = field(default_factory=dict)
-    # value -> whether its run depends on the seed (``Experiment.seed_matters``)
+    # value -> whether its run depends on the seed (``Row.seed_matters``)
     _seed_matters: dict[float, bool] = field(default_factory=dict)
     running: set[tuple[float, int]] = field(default_factory=set)
     trials: list[dict] = field(default_factory=list)
@@ -162,7 +162,7 @@ class RowSearch:
         stands for every seed (``SweepRunner`` writes it once per seed, ``same_run_as_seed``)."""
         matters = self._seed_matters.get(value)
         if matters is None:
-            matters = self._seed_matters[value] = self.row.experiment_at(value, self.row.seeds[0]).seed_matters
+            matters = self._seed_matters[value] = self.row.seed_matters(value)
         return matters
 
     def seeds_to_run(self, value: float) -> tuple[int, ...]:
@@ -209,6 +209,7 @@ class RowResult:
             "high": self.row.high,
             "tolerance": self.row.tolerance,
             "seeds": list(self.row.seeds),
+            **({"per_seed": list(self.row.per_seed)} if self.row.per_seed else {}),
             "trials": len(self.trials),
         }
 
@@ -337,6 +338,7 @@ class SweepRunner:
             "param": rs.row.param_label,
             "value": value,
             "seed": seed,
+            **({"per_seed": rs.row.seed_settings(seed)} if rs.row.per_seed else {}),
             "survived": not summary["fell"],
             "fall_time": summary["fall_time"],
             "fall_reason": summary["fall_reason"],

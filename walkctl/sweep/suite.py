@@ -70,6 +70,28 @@ def _check_grid(grid: GridSpec | None, param: ParamSpec) -> None:
             raise ValueError(f"grid: {path} overlaps the swept param ({', '.join(sorted(swept))})")
 
 
+#: ``per_seed`` lists one mapping of parameter path -> value per seed: seed k's trials set the
+#: k-th mapping on top of everything else (a walking push at step 10 for seed 0, 12 for seed 1,
+#: ...), so a value passes only if the robot survives in every one of those states.
+PerSeedSpec = list[dict[str, Any]]
+
+
+def _check_per_seed(per_seed: PerSeedSpec | None, seeds: int | None, param: ParamSpec, grid: GridSpec | None) -> None:
+    if per_seed is None:
+        return
+    if not per_seed or not all(per_seed):
+        raise ValueError("per_seed: one non-empty mapping of parameter path -> value per seed")
+    if seeds is not None and seeds != len(per_seed):
+        raise ValueError(f"per_seed has {len(per_seed)} entries but seeds is {seeds}: give one entry per seed")
+    fixed = set(_param_map(param)) | set(grid or {})
+    for entry in per_seed:
+        for path in entry:
+            if not path or not all(path.split(".")):
+                raise ValueError(f"per_seed: {path!r} is not a dotted parameter path")
+            if any(path == p or p.startswith(path + ".") or path.startswith(p + ".") for p in fixed):
+                raise ValueError(f"per_seed: {path} overlaps the swept param or a grid axis")
+
+
 class RowConfig(_Strict):
     name: str
     param: ParamSpec
@@ -81,6 +103,7 @@ class RowConfig(_Strict):
     set: dict[str, Any] = Field(default_factory=dict)
     seeds: int | None = Field(default=None, ge=1)
     grid: GridSpec | None = None  # a map: bisect in every combination of these values
+    per_seed: PerSeedSpec | None = None  # one mapping path -> value per seed, set on that seed's trials
 
     @field_validator("param")
     @classmethod
@@ -94,6 +117,7 @@ class RowConfig(_Strict):
         if not self.high > self.low:
             raise ValueError(f"high ({self.high}) must be greater than low ({self.low})")
         _check_grid(self.grid, self.param)
+        _check_per_seed(self.per_seed, self.seeds, self.param, self.grid)
         return self
 
 
@@ -109,8 +133,9 @@ class SweepFileConfig(_Strict):
     tolerance: float | None = Field(default=None, gt=0)
     paper: float | None = None
     set: dict[str, Any] = Field(default_factory=dict)
-    seeds: int = Field(default=1, ge=1)
+    seeds: int | None = Field(default=None, ge=1)  # default 1, or one per ``per_seed`` entry
     grid: GridSpec | None = None
+    per_seed: PerSeedSpec | None = None
 
     @model_validator(mode="after")
     def _range(self) -> SweepFileConfig:
@@ -119,6 +144,7 @@ class SweepFileConfig(_Strict):
         if not self.param:
             raise ValueError("param: a dotted parameter path, a list of them, or a mapping path -> coefficient")
         _check_grid(self.grid, self.param)
+        _check_per_seed(self.per_seed, self.seeds, self.param, self.grid)
         return self
 
 
@@ -163,6 +189,7 @@ class Row:
     duration: float
     map: str | None = None  # the map (the gridded row's name) this row is a cell of
     cell: dict[str, Any] | None = None  # the cell's coordinates: grid path -> value
+    per_seed: tuple[dict[str, Any], ...] = ()  # the k-th seed's own settings (``per_seed:``), if any
 
     @property
     def param_label(self) -> str:
@@ -177,13 +204,27 @@ class Row:
 
     @property
     def fingerprint(self) -> str:
-        text = json.dumps([self.base_tree, self.param, self.low, self.high, self.tolerance], sort_keys=True)
+        fields = [self.base_tree, self.param, self.low, self.high, self.tolerance]
+        if self.per_seed:  # (rows without it keep the fingerprints of their trials files)
+            fields.append(list(self.per_seed))
+        text = json.dumps(fields, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+    def seed_settings(self, seed: int) -> dict[str, Any]:
+        """The settings ``per_seed`` gives this seed's trials (empty without ``per_seed``)."""
+        return self.per_seed[self.seeds.index(seed)] if self.per_seed else {}
+
+    def seed_matters(self, value: float) -> bool:
+        """Whether the seeds at ``value`` are different runs: always with ``per_seed``, else
+        where the experiment draws from its seed (``Experiment.seed_matters``)."""
+        return bool(self.per_seed) or self.experiment_at(value, self.seeds[0]).seed_matters
 
     def tree_at(self, value: float, seed: int) -> dict:
         tree = copy.deepcopy(self.base_tree)
         for path, coefficient in self.param.items():
             set_path(tree, path, _plain(coefficient * value))
+        for path, setting in self.seed_settings(seed).items():
+            set_path(tree, path, copy.deepcopy(setting), origin=f"row {self.name!r}: per_seed: ")
         tree["seed"] = seed
         return tree
 
@@ -277,6 +318,7 @@ def _resolve_row(
     paper: float | None,
     where: str,
     cell: Mapping[str, Any] | None = None,
+    per_seed: Sequence[Mapping[str, Any]] = (),
 ) -> Row:
     tree = read_tree(experiment)
     for path, value in sets.items():  # (copies: the cells of a map must not share a pushes list)
@@ -296,12 +338,17 @@ def _resolve_row(
         paper=paper,
         duration=base.duration,
         cell=None if cell is None else dict(cell),
+        per_seed=tuple(dict(entry) for entry in per_seed),
     )
-    for end in (row.low, row.high):  # the whole range must be a valid experiment
-        try:
-            row.experiment_at(end, row.seeds[0])
-        except ConfigError as err:
-            raise ConfigError(f"{where}: param {row.param_label} = {end:g} is not valid:\n{err}") from None
+    for seed in row.seeds if row.per_seed else row.seeds[:1]:  # the whole range, every seed's settings
+        for end in (row.low, row.high):
+            try:
+                exp = row.experiment_at(end, seed)
+            except ConfigError as err:
+                which = f" with seed {seed}'s per_seed {row.seed_settings(seed)}" if row.per_seed else ""
+                raise ConfigError(f"{where}: param {row.param_label} = {end:g}{which} is not valid:\n{err}") from None
+            if row.per_seed and exp.duration != row.duration:
+                raise ConfigError(f"{where}: per_seed may not change the duration (seed {seed}: {exp.duration:g} s)")
     return row
 
 
@@ -318,11 +365,17 @@ def _expand(
     where: str,
     grid: GridSpec | None,
     command_line: Mapping[str, Any] = {},  # noqa: B006 (read only)
+    per_seed: Sequence[Mapping[str, Any]] = (),
 ) -> tuple[list[Row], MapSpec | None]:
     """A row, or with ``grid`` its cells (one row each, named ``NAME [axis=value, ...]``) and
     the map they make."""
+    if per_seed:
+        clash = sorted({path for entry in per_seed for path in entry} & set(command_line))
+        if clash:
+            raise ConfigError(f"{where}: --set {', '.join(clash)}: per_seed sets that path for each seed")
     if not grid:
-        return [_resolve_row(name, experiment, sets, param, low, high, tolerance, seeds, paper, where)], None
+        return [_resolve_row(name, experiment, sets, param, low, high, tolerance, seeds, paper, where,
+                             per_seed=per_seed)], None  # fmt: skip
     clash = sorted(set(grid) & set(command_line))
     if clash:
         raise ConfigError(f"{where}: --set {', '.join(clash)}: that is an axis of the grid (its values are the grid's)")
@@ -331,7 +384,7 @@ def _expand(
     for coords in grid_cells(grid):
         cname = cell_name(name, coords, labels)
         row = _resolve_row(cname, experiment, sets, param, low, high, tolerance, seeds, paper, f"{where}: cell {cname}",
-                           cell=coords)  # fmt: skip
+                           cell=coords, per_seed=per_seed)  # fmt: skip
         cells.append(replace(row, map=name))
     return cells, MapSpec(name, {p: list(v) for p, v in grid.items()}, tuple(cells))
 
@@ -371,8 +424,9 @@ def _as_suite(path: Path, tree: Any) -> SuiteConfig:
         name = one.name or path.stem
         tolerance = one.tolerance if one.tolerance is not None else (one.high - one.low) / 32
         row = RowConfig(name=name, param=one.param, low=one.low, high=one.high, tolerance=tolerance,
-                        paper=one.paper, set=one.set, grid=one.grid)  # fmt: skip
-        return SuiteConfig(name=name, experiment=one.experiment, seeds=one.seeds, rows=[row])
+                        paper=one.paper, set=one.set, grid=one.grid, per_seed=one.per_seed)  # fmt: skip
+        seeds = one.seeds or (len(one.per_seed) if one.per_seed else 1)
+        return SuiteConfig(name=name, experiment=one.experiment, seeds=seeds, rows=[row])
     try:
         return SuiteConfig.model_validate(tree)
     except ValidationError as err:
@@ -395,7 +449,8 @@ def load_suite(path: Path, overrides: Sequence[str] = (), seeds: int | None = No
     ``overrides`` (``--set PATH=VALUE`` from the command line, for every row: ``--set
     world.engine=mujoco`` runs the whole suite in MuJoCo) applied; a row with ``grid:`` becomes
     one row per cell, the cell's coordinates applied last. Seeds per value: ``seeds``
-    (``--seeds``) if given, else the row's ``seeds``, else the file's."""
+    (``--seeds``) if given, else the row's ``seeds``, else the file's; a row with ``per_seed``
+    has one seed per entry (``--seeds`` must then be that number or absent)."""
     if seeds is not None and seeds < 1:
         raise ConfigError(f"--seeds must be at least 1 (given: {seeds})")
     command_line = dict(parse_override(assignment) for assignment in overrides)
@@ -410,6 +465,11 @@ def load_suite(path: Path, overrides: Sequence[str] = (), seeds: int | None = No
     for i, row in enumerate(suite.rows):
         where = str(path) if single else f"{path}: rows.{i} ({row.name})"
         base = _base_experiment(row.experiment or suite.experiment, path)  # type: ignore[arg-type]
+        row_seeds = seeds or row.seeds or suite.seeds
+        if row.per_seed:  # its seeds are its entries
+            if seeds is not None and seeds != len(row.per_seed):
+                raise ConfigError(f"{where}: --seeds {seeds}: the row's per_seed gives its {len(row.per_seed)} seeds")
+            row_seeds = len(row.per_seed)
         expanded, grid_map = _expand(
             row.name,
             base,
@@ -418,11 +478,12 @@ def load_suite(path: Path, overrides: Sequence[str] = (), seeds: int | None = No
             row.low,
             row.high,
             row.tolerance,
-            seeds or row.seeds or suite.seeds,
+            row_seeds,
             row.paper,
             where,
             row.grid,
             command_line,
+            row.per_seed or (),
         )
         rows += expanded
         if grid_map is not None:
