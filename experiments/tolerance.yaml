@@ -7,7 +7,8 @@
 # stands for every seed (the trials file marks the copies `same_run_as_seed`).
 # "paper" is the value the paper reports for the same test. Table I and II tests are
 # in-place stepping (experiments/stepping.yaml) shortened to 30 s (60 steps) here to keep
-# the suite near 80 min on 2 cores; `walkctl run experiments/noise.yaml` etc. run 60 s.
+# the suite short (17-26 min with --jobs 2 on 2026-12-24's 2-core machine, docs/performance.md);
+# `walkctl run experiments/noise.yaml` etc. run 60 s.
 name: tolerance
 experiment: experiments/stepping.yaml
 seeds: 3
