@@ -79,6 +79,13 @@ class TimingStats:
         return out
 
 
+def fixed_pushes(exp: Experiment) -> tuple[Push, ...]:
+    """The experiment's pushes known before the run (a start and a world-frame force), as the
+    world applies them; the others (placed in the gait or aimed in the heading frame) are
+    resolved by the loop's PushSchedule when they begin."""
+    return tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes if p.fixed)
+
+
 def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSpec:
     t = exp.world.terrain
     terrain = TerrainSpec(kind=t.kind, **{k: v for k, v in t.model_dump().items() if k != "kind"})
@@ -86,9 +93,7 @@ def world_spec(exp: Experiment, model: RobotModel, gui: bool = False) -> WorldSp
         terrain = TerrainSpec(kind="rough", amplitude=t.amplitude, wavelength=t.wavelength, seed=exp.seed)
     vx = abs(exp.controller.v_ref[0])
     reach = max(20.0, vx * exp.duration * 1.5 + 10.0)
-    # pushes known before the run go to the world now; the others (placed in the gait or aimed
-    # in the heading frame) are resolved by the loop's PushSchedule when they begin
-    pushes = tuple(Push(p.start, p.duration, p.force, p.link) for p in exp.perturbations.pushes if p.fixed)
+    pushes = fixed_pushes(exp)  # (the world's from the start; PushSchedule places the others)
     return WorldSpec(
         urdf_path=model.urdf_path,
         engine=exp.world.engine,
@@ -316,10 +321,9 @@ class ClosedLoop:
             )
         if self.pushes_begun:
             raise WalkctlError(f"continue_as: {self.pushes_begun} push(es) have already begun")
-        pushes = exp.perturbations.pushes
-        self.world.replace_pushes(tuple(Push(p.start, p.duration, p.force, p.link) for p in pushes if p.fixed))
+        self.world.replace_pushes(fixed_pushes(exp))
         self.exp = exp
-        self._push_schedule = PushSchedule(pushes)
+        self._push_schedule = PushSchedule(exp.perturbations.pushes)
 
     def step(self, n: int, progress: Callable[[float, float], None] | None = None) -> int:
         """Run up to ``n`` ticks; stop after a tick that ends in a fall (and do nothing once
