@@ -339,7 +339,14 @@ def test_single_sweep_needs_its_range(tmp_path: Path) -> None:
 def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> None:
     """Issue #17: the report shows how much of a K-seed limit is luck: each value's survival
     (seeds that survived / tried) and the limit the first seed alone gives from the same trials."""
-    from walkctl.sweep.report import markdown_table, single_seed_limit, survival_by_value, text_table
+    from walkctl.sweep.report import (
+        markdown_table,
+        seed_bracket,
+        single_seed_limit,
+        survival_by_value,
+        text_table,
+        weakest_seeds,
+    )
     from walkctl.sweep.runner import RowResult
     from walkctl.sweep.suite import load_suite
 
@@ -352,6 +359,9 @@ def test_several_seeds_report_survival_by_value_and_the_first_seed_s_limit() -> 
     result = RowResult(row, 1.0, (1.0, 2.0), "bracketed", trials)
     assert survival_by_value(result) == [(1.0, 3, 3), (2.0, 2, 3), (3.0, 0, 1)]
     assert single_seed_limit(result) == 2.0  # seed 0 alone survived 2 and fell at 3
+    assert [seed_bracket(result, k) for k in (0, 1, 2)] == [(2.0, 3.0), (1.0, 2.0), (2.0, None)]
+    assert weakest_seeds(result) == [1]  # the one that fell at the failing value, 2
+    assert "weakest" not in text_table([result])  # named only where seeds are states (per_seed)
     assert "1-seed limit" in text_table([result]) and "2: 2/3" in markdown_table([result])
     # one seed: the table keeps its old columns
     one = load_suite(EXPERIMENTS / "tolerance.yaml", [], seeds=1).rows[0]
@@ -459,3 +469,18 @@ def test_per_seed_runs_every_seed_and_passes_a_value_only_in_every_state(tmp_pat
     assert not any("same_run_as_seed" in r for r in records)
     assert {r["seed"]: r["per_seed"]["robot.added_mass.l_foot"] for r in records} == {0: 0.0, 1: 1.0, 2: 2.0}
     assert {r["seed"] for r in records if r["value"] == result.limit} == {0, 1, 2}
+    # the report names the state that sets the limit, and each state's own bracket
+    from walkctl.sweep.report import markdown_table, seed_bracket, text_table, weakest_seeds, write_reports
+
+    assert weakest_seeds(result) == [2]  # 2 kg on the left foot: the others survive the failing value
+    assert "weakest: seed 2 (robot.added_mass.l_foot=2)" in text_table([result])
+    for seed, kg in ((0, 0.0), (1, 1.0), (2, 2.0)):
+        passing, failing = seed_bracket(result, seed)
+        assert passing is not None and passing <= LIMIT_KG - kg and (failing is None or failing > LIMIT_KG - kg)
+    assert "seed 2 (robot.added_mass.l_foot=2): " in markdown_table([result])
+    write_reports(tmp_path / "out", sweep.name, [result], "test", 1.0)
+    (entry,) = json.loads((tmp_path / "out" / "limits.json").read_text())["rows"]
+    assert entry["weakest_seeds"] == [2]
+    assert [(e["seed"], e["per_seed"]) for e in entry["by_seed"]] == [
+        (k, {"robot.added_mass.l_foot": kg}) for k, kg in ((0, 0.0), (1, 1.0), (2, 2.0))
+    ]

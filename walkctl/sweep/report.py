@@ -40,14 +40,53 @@ def survival_by_value(result: RowResult) -> list[tuple[float, int, int]]:
     return [(v, s, n) for v, (s, n) in sorted(counts.items())]
 
 
+def seed_bracket(result: RowResult, seed: int) -> tuple[float | None, float | None]:
+    """What one seed's trials of the row say on their own: (the largest value it survived
+    below the smallest at which it fell, that smallest fall); None where there is none."""
+    mine = [(float(t["value"]), bool(t["survived"])) for t in result.trials if t["seed"] == seed]
+    fell = min((v for v, ok in mine if not ok), default=None)
+    below = [v for v, ok in mine if ok and (fell is None or v < fell)]
+    return (max(below) if below else None), fell
+
+
 def single_seed_limit(result: RowResult) -> float | None:
     """The limit the first seed alone gives from the same trials: the largest value it
     survived below the smallest value at which it fell (None if it survived none there)."""
-    first = result.row.seeds[0]
-    mine = [(float(t["value"]), bool(t["survived"])) for t in result.trials if t["seed"] == first]
-    fell = min((v for v, ok in mine if not ok), default=math.inf)
-    below = [v for v, ok in mine if ok and v < fell]
-    return max(below) if below else None
+    return seed_bracket(result, result.row.seeds[0])[0]
+
+
+def weakest_seeds(result: RowResult) -> list[int]:
+    """The seeds that fell at the row's smallest failing value: with ``per_seed``, the states
+    that set the limit (empty where nothing fell)."""
+    failing = result.bracket[1]
+    if failing is None:
+        return []
+    fell = {int(t["seed"]) for t in result.trials if float(t["value"]) == float(failing) and not t["survived"]}
+    return [seed for seed in result.row.seeds if seed in fell]
+
+
+def _settings_text(settings: dict) -> str:
+    return ", ".join(f"{path}={_num(v) if isinstance(v, float) else v}" for path, v in settings.items())
+
+
+def _weakest_note(result: RowResult) -> str:
+    """For a ``per_seed`` row: which state(s) fell at the failing value."""
+    seeds = weakest_seeds(result) if result.row.per_seed else []
+    if not seeds:
+        return ""
+    states = "; ".join(f"seed {k} ({_settings_text(result.row.seed_settings(k))})" for k in seeds)
+    return f"weakest: {states}"
+
+
+def by_seed_text(result: RowResult) -> str:
+    """'seed k (settings): survived / fell' for each seed of the row, from its own trials."""
+    parts = []
+    for seed in result.row.seeds:
+        passing, failing = seed_bracket(result, seed)
+        settings = result.row.seed_settings(seed)
+        label = f"seed {seed}" + (f" ({_settings_text(settings)})" if settings else "")
+        parts.append(f"{label}: {_num(passing)} / {_num(failing)}")
+    return ", ".join(parts)
 
 
 def unsolved_plans_at_limit(result: RowResult) -> tuple[int, int] | None:
@@ -109,7 +148,7 @@ def table_rows(results: list[RowResult]) -> list[list[str]]:
         ]
         if _several_seeds(results):
             cells += [str(len(r.row.seeds)), _num(single_seed_limit(r))]
-        notes = (r.status if r.status != "bracketed" else "", verdict, _unsolved_note(r))
+        notes = (r.status if r.status != "bracketed" else "", verdict, _weakest_note(r), _unsolved_note(r))
         cells.append(", ".join(x for x in notes if x))
         out.append(cells)
     return out
@@ -140,7 +179,19 @@ def markdown_table(results: list[RowResult]) -> str:
     if _several_seeds(results):
         lines += ["", "Survival by value (seeds that survived / seeds tried):", ""]
         lines += [f"- {r.row.name}: {survival_text(r)}{_same_run_note(r)}" for r in results]
+        if states := [r for r in results if r.row.per_seed]:
+            lines += ["", "By state (each seed's own trials: largest survived / smallest fallen):", ""]
+            lines += [f"- {r.row.name}: {by_seed_text(r)}" for r in states]
     return "\n".join(lines)
+
+
+def _seed_entry(result: RowResult, seed: int) -> dict:
+    """limits.json's ``by_seed`` entry: the seed's own bracket (and its ``per_seed`` mapping)."""
+    passing, failing = seed_bracket(result, seed)
+    entry = {"seed": seed, "survived": passing, "fell": failing}
+    if result.row.per_seed:
+        entry["per_seed"] = result.row.seed_settings(seed)
+    return entry
 
 
 def _row_dict(result: RowResult) -> dict:
@@ -149,6 +200,8 @@ def _row_dict(result: RowResult) -> dict:
         **result.as_dict(),
         "survival": [{"value": v, "survived": k, "tried": n} for v, k, n in survival_by_value(result)],
         "single_seed_limit": single_seed_limit(result),
+        "by_seed": [_seed_entry(result, seed) for seed in result.row.seeds],
+        "weakest_seeds": weakest_seeds(result),
         "mpc_plans_at_limit": (
             None
             if (counts := unsolved_plans_at_limit(result)) is None
