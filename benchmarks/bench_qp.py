@@ -78,7 +78,7 @@ import walkctl.control.qp as qp_module  # noqa: E402
 from walkctl.config import load_experiment  # noqa: E402
 from walkctl.control.params import QPSettings  # noqa: E402
 from walkctl.control.qp import OSQP_INFINITY, SOLVED, DAQPProblem, OSQPProblem, ScaledProblem  # noqa: E402
-from walkctl.robot.model import SIDES  # noqa: E402
+from walkctl.control.wbc.controller import wrench_column_scale  # noqa: E402
 from walkctl.session import Session  # noqa: E402
 
 
@@ -395,9 +395,7 @@ def kn_tail(run: dict, ref_wbc: list, tau_ref: list) -> None:
     since = np.zeros(len(double), int)  # ticks since the support last changed
     for i in range(1, len(double)):
         since[i] = 0 if double[i] != double[i - 1] else since[i - 1] + 1
-    kn = np.ones(wbc.layout.n)
-    for side in SIDES:
-        kn[wbc.layout.wrench(side)] = 1e3
+    kn = wrench_column_scale(wbc.layout, 1e3)
     base = wbc.params.qp
     variants = {
         "N (the run's)": (None, {}),
@@ -506,9 +504,7 @@ def main() -> None:
     identical = None
     # the captured run's own settings (the defaults, or what --set made them): "osqp (project)"
     # replays the run itself, the other rows change one setting of it
-    kn_scale = np.ones(wbc.layout.n)
-    for side in SIDES:
-        kn_scale[wbc.layout.wrench(side)] = 1e3
+    kn_scale = wrench_column_scale(wbc.layout, 1e3)
     rows = solvers(wbc.params.qp, mpc.settings, wbc.workspace.column_scale, kn_scale, mpc)
     for name, (make_wbc, make_mpc) in rows.items():
         t_wbc, r_wbc = replay(wbc_rec, make_wbc)

@@ -39,7 +39,19 @@ __all__ = [
     "WbcWeights",
     "WholeBodyController",
     "regulate_com_acceleration",
+    "wrench_column_scale",
 ]
+
+
+def wrench_column_scale(layout, unit: float) -> np.ndarray | None:
+    """A QP's variables' scale for wrenches in ``unit`` N (and N m): ``unit`` on the wrench
+    columns of ``layout``, 1 on the accelerations and the slack; None (no scaling) at 1 N."""
+    if unit == 1.0:
+        return None
+    scale = np.ones(layout.n)
+    for side in SIDES:
+        scale[layout.wrench(side)] = unit
+    return scale
 
 
 class WholeBodyController:
@@ -99,15 +111,7 @@ class WholeBodyController:
             self.soft_backup_workspace = QPWorkspace(soft_p, soft_a, cold, backup, soft_scale)
 
     def _column_scale(self, layout) -> np.ndarray | None:
-        """The QP's variables' scale: ``wrench_unit`` on the wrenches, 1 on the accelerations
-        and the slack; None (no scaling) at a unit of 1 N."""
-        unit = self.params.wrench_unit
-        if unit == 1.0:
-            return None
-        scale = np.ones(layout.n)
-        for side in SIDES:
-            scale[layout.wrench(side)] = unit
-        return scale
+        return wrench_column_scale(layout, self.params.wrench_unit)
 
     def solve(self, state: RobotState, request: WbcRequest) -> WbcResult:
         if self.workspace is None:
