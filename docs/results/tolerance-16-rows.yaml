@@ -1,5 +1,5 @@
-# The tolerance suite as issue #13 found it (experiments/tolerance.yaml of 2026-12-13 to
-# 2026-12-17, 963434e): its 16 rows, one seed per value. The rows are those of today's suite
+# The tolerance suite as issue #13 found it (experiments/tolerance.yaml from 963434e,
+# 2026-12-12, to 2026-12-17): its 16 rows, one seed per value. The rows are those of today's suite
 # without the eight walking pushes of issue #15, so its wall time compares with the issue's
 # "20 min with one seed per value" (docs/performance.md, "The suite as issue #13 found it"):
 #   walkctl sweep docs/results/tolerance-16-rows.yaml --jobs 2
