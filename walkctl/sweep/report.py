@@ -69,13 +69,18 @@ def _settings_text(settings: dict) -> str:
     return ", ".join(f"{path}={_num(v) if isinstance(v, float) else v}" for path, v in settings.items())
 
 
+def _seed_label(result: RowResult, seed: int) -> str:
+    """'seed k (path=value, ...)', or 'seed k' where the seed has no settings of its own."""
+    settings = result.row.seed_settings(seed)
+    return f"seed {seed}" + (f" ({_settings_text(settings)})" if settings else "")
+
+
 def _weakest_note(result: RowResult) -> str:
     """For a ``per_seed`` row: which state(s) fell at the failing value."""
     seeds = weakest_seeds(result) if result.row.per_seed else []
     if not seeds:
         return ""
-    states = "; ".join(f"seed {k} ({_settings_text(result.row.seed_settings(k))})" for k in seeds)
-    return f"weakest: {states}"
+    return "weakest: " + "; ".join(_seed_label(result, k) for k in seeds)
 
 
 def by_seed_text(result: RowResult) -> str:
@@ -83,9 +88,7 @@ def by_seed_text(result: RowResult) -> str:
     parts = []
     for seed in result.row.seeds:
         passing, failing = seed_bracket(result, seed)
-        settings = result.row.seed_settings(seed)
-        label = f"seed {seed}" + (f" ({_settings_text(settings)})" if settings else "")
-        parts.append(f"{label}: {_num(passing)} / {_num(failing)}")
+        parts.append(f"{_seed_label(result, seed)}: {_num(passing)} / {_num(failing)}")
     return ", ".join(parts)
 
 
